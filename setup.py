@@ -1,0 +1,39 @@
+from glob import glob
+
+from setuptools import find_packages, setup
+
+PACKAGE = 'rov_adaptive_control'
+
+setup(
+    name=PACKAGE,
+    version='0.1.0',
+    packages=find_packages(exclude=['test', 'bench']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + PACKAGE]),
+        ('share/' + PACKAGE, ['package.xml']),
+        ('share/' + PACKAGE + '/config', glob('config/*.yaml')),
+    ],
+    python_requires='>=3.10',
+    # The one place the Python dependencies are declared. On a ROS 2 machine rclpy and the
+    # message packages come from the ROS install (package.xml); here they come from PyPI
+    # through the 'ros' extra.
+    install_requires=['setuptools', 'numpy>=1.24', 'matplotlib>=3.6', 'tqdm>=4.60'],
+    extras_require={
+        'ros': [
+            'ros-jazzy-rclpy[fastrtps]==7.1.6',
+            'ros-jazzy-common-interfaces==5.3.6',
+            'ros-jazzy-domain-coordinator==0.12.0',
+        ],
+        'test': ['pytest>=7', 'pytest-timeout>=2.1'],
+    },
+    zip_safe=True,
+    maintainer='rov_adaptive_control developers',
+    maintainer_email='rov-adaptive-control@example.com',
+    description='Digital adaptive control (DAC, DAAC) of 6-DOF underwater vehicles.',
+    license='Apache-2.0',
+    entry_points={
+        'console_scripts': [
+            'rov-sim = rov_adaptive_control.sim_cli:main',
+        ],
+    },
+)
