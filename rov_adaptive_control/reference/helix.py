@@ -1,0 +1,79 @@
+"""A helix: constant-radius right-hand circle with constant descent per turn.
+
+Earth frame NED (z down), m and rad. The speed law is the paper mission's s(t)
+(../shared/notes/paper-reading.md, 'The "paper mission" scenario'), so it starts at rest.
+"""
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from rov_adaptive_control.reference.base import (
+    ReferencePath, check_spacing, require_finite, require_positive)
+from rov_adaptive_control.reference.timing import ramp_distance, ramp_speed
+
+
+@dataclass(frozen=True)
+class HelixParams:
+    """Geometry and timing of the helix; the defaults start at the origin heading north.
+
+    centre_x_m, centre_y_m : NED centre of the circle, m. radius_m : m.
+    z0_m : start depth, m. descent_per_turn_m : depth gained per turn, m (< 0 climbs).
+    psi0_rad : start heading; the start point is the one where this heading is tangent.
+    U_mps : horizontal speed after the ramp, m/s; T_r_s : ramp duration of s(t), s.
+    """
+    centre_x_m: float = 0.0
+    centre_y_m: float = 10.0
+    radius_m: float = 10.0
+    z0_m: float = 5.0
+    descent_per_turn_m: float = 2.0
+    psi0_rad: float = 0.0
+    U_mps: float = 1.0
+    T_r_s: float = 10.0
+
+    def validate(self) -> None:
+        """Raise ValueError naming the first bad field and its value."""
+        require_finite(self, "centre_x_m", "centre_y_m", "z0_m", "descent_per_turn_m",
+                       "psi0_rad")
+        require_positive(self, "radius_m", "U_mps", "T_r_s")
+
+
+class Helix(ReferencePath):
+    """Turns right (psi increasing) with heading tangent to the circle, phi_r = theta_r = 0.
+
+    With the planar arc length s, psi = psi0 + s/R, (x, y) = c + R (sin psi, -cos psi) as on
+    the paper mission's corners, and z = z0 + descent_per_turn * s / (2 pi R).
+    """
+
+    def __init__(self, params: HelixParams = HelixParams()):
+        params.validate()
+        self.params = params
+
+    @property
+    def turn_length_m(self) -> float:
+        """Planar length of one turn, 2 pi R, m."""
+        return 2.0 * math.pi * self.params.radius_m
+
+    def _pose_at(self, s_m: float) -> tuple:
+        """eta_r (6,) and d eta_r / ds (6,) at planar distance s_m (m, rad, per m)."""
+        p = self.params
+        psi = p.psi0_rad + s_m / p.radius_m
+        eta = np.array([p.centre_x_m + p.radius_m * math.sin(psi),
+                        p.centre_y_m - p.radius_m * math.cos(psi),
+                        p.z0_m + p.descent_per_turn_m * s_m / self.turn_length_m,
+                        0.0, 0.0, psi])
+        d_eta = np.array([math.cos(psi), math.sin(psi), p.descent_per_turn_m / self.turn_length_m,
+                          0.0, 0.0, 1.0 / p.radius_m])
+        return eta, d_eta
+
+    def _pose_and_rate(self, t_s: float) -> tuple:
+        # Chain rule: d eta/dt = d eta/ds * ds/dt.
+        p = self.params
+        eta, d_eta = self._pose_at(ramp_distance(t_s, p.U_mps, p.T_r_s))
+        return eta, d_eta * ramp_speed(t_s, p.U_mps, p.T_r_s)
+
+    def polyline(self, ds_m: float) -> np.ndarray:
+        """eta_r (N, 6), NED, of the first turn at equal planar arc-length steps <= ds_m (m)."""
+        check_spacing(ds_m)
+        n = math.ceil(self.turn_length_m / ds_m) + 1
+        return np.array([self._pose_at(s)[0] for s in np.linspace(0.0, self.turn_length_m, n)])
