@@ -20,6 +20,11 @@ def _check_theta(theta: float) -> None:
             "the Euler-angle rate matrix T(phi, theta) is singular there")
 
 
+def skew(x: np.ndarray) -> np.ndarray:
+    """S(x) (3, 3) with S(x) y = x cross y, Fossen eq. 2.10."""
+    return np.array([[0.0, -x[2], x[1]], [x[2], 0.0, -x[0]], [-x[1], x[0], 0.0]])
+
+
 def rotation_zyx(phi: float, theta: float, psi: float) -> np.ndarray:
     """R_b^n (3, 3): body (FRD) to earth (NED) rotation, Fossen eq. 2.18."""
     cphi, sphi = np.cos(phi), np.sin(phi)

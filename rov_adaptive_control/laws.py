@@ -1,0 +1,220 @@
+"""The two adaptive control laws behind one interface.
+
+DAC (Design I): the direct discrete-time speed-gradient law, paper eqs. (19)-(47).
+DAAC (Design II): the digitalised analog speed-gradient law, paper eqs. (48)-(52).
+Both read as ../shared/notes/paper-reading.md fixes them.
+"""
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+
+import numpy as np
+
+from rov_adaptive_control.gains import DAAC_BLOCKS, DAC_BLOCKS, AdaptiveGains
+from rov_adaptive_control.regressor import MASKS, N_BLOCKS, phi, phi_gradient, regressor_vectors
+from rov_adaptive_control.tracking import tracking_errors
+
+DESIGNS = ("DAC", "DAAC")
+ONES = np.ones(6)
+# Below this norm I - h M_lower^-1 K_v is taken as exactly zero (the note, 'Round-off').
+ZERO_CONTRACTION_NORM = 1e-12
+
+
+@dataclass(frozen=True, eq=False)
+class StepDiagnostics:
+    """What one control step computed, for diagnostics and logs.
+
+    eta_err, nu_err, tau : (6,). Q : the design's cost at t_n. delta_Q_pred : the change of
+    Q to t_(n+1) predicted with M_lower for M and exact cancellation. tau2_branch : "root"
+    (eq. (32)), "real_part" (eq. (46) when (32) has no real root), "vertex" (eq. (46) by
+    rule) or "none" (DAAC). U_norms : (n_blocks,) Frobenius norms of the masked U_i.
+    adapted : whether the estimates were updated at this sample.
+    """
+    t_s: float
+    eta_err: np.ndarray
+    nu_err: np.ndarray
+    tau: np.ndarray
+    Q: float
+    delta_Q_pred: float
+    tau2_branch: str
+    U_norms: np.ndarray
+    adapted: bool
+
+
+def _masks(n_blocks: int) -> np.ndarray:
+    if n_blocks == N_BLOCKS:
+        return MASKS
+    return np.concatenate([MASKS, np.ones((n_blocks - N_BLOCKS, 6, 6))])
+
+
+class AdaptiveLaw(ABC):
+    """Common state of both designs: the gains, the estimates U (n_blocks, 6, 6), reset."""
+
+    design = ""
+    n_blocks = 0
+
+    def __init__(self, gains: AdaptiveGains, U0=None):
+        self._masks = _masks(self.n_blocks)
+        self.set_gains(gains)
+        self._U0 = None if U0 is None else np.array(U0, dtype=float)
+        if self._U0 is not None and self._U0.shape != (self.n_blocks, 6, 6):
+            raise ValueError(f"U0 must have shape ({self.n_blocks}, 6, 6), got {self._U0.shape}")
+        self.last = None
+        self.reset()
+
+    def initial_estimates(self) -> np.ndarray:
+        """U_i(0) = 0 (the note, 'Initial estimates')."""
+        return np.zeros((self.n_blocks, 6, 6))
+
+    def set_gains(self, gains: AdaptiveGains) -> None:
+        """Take new gains from the next step on; the estimates are kept."""
+        gains.validate()
+        if gains.n_blocks != self.n_blocks:
+            raise ValueError(f"{self.design} needs Gamma for {self.n_blocks} blocks, "
+                             f"got {gains.n_blocks}")
+        self.gains = gains
+        self._M_lower_inv = np.linalg.inv(gains.M_lower)
+
+    def reset(self) -> None:
+        """Restart from U0 (default: initial_estimates for the current gains), no history."""
+        self.U = self.initial_estimates() if self._U0 is None else self._U0.copy()
+        self._previous = None
+        self.last = None
+
+    @property
+    def U_norms(self) -> np.ndarray:
+        return np.linalg.norm((self.U * self._masks).reshape(self.n_blocks, -1), axis=1)
+
+    def _adapt(self, gradient: np.ndarray, scale: float) -> None:
+        """U_i <- U_i - scale Gamma_i gradient_i, kept on the known structure."""
+        self.U -= scale * np.einsum("kij,kjl->kil", self.gains.Gamma, gradient)
+        self.U *= self._masks
+
+    @abstractmethod
+    def step(self, t_s: float, eta_m, nu_m, ref_n, ref_n1) -> np.ndarray:
+        """tau_n (6,) N and N m, body frame FRD, then the estimates' update to n+1.
+
+        eta_m : (6,) measured NED pose; nu_m : (6,) measured body velocity (FRD).
+        ref_n, ref_n1 : references at t_n and t_(n+1) with eta_r, eta_r_dot (6,) each.
+        """
+
+
+class DAC(AdaptiveLaw):
+    """Design I, paper eqs. (19)-(47) as corrected by the note."""
+
+    design = "DAC"
+    n_blocks = DAC_BLOCKS
+
+    def __init__(self, gains: AdaptiveGains, U0=None, enforce_sampling_conditions: bool = True):
+        self.enforce_sampling_conditions = enforce_sampling_conditions
+        super().__init__(gains, U0)
+
+    def set_gains(self, gains: AdaptiveGains) -> None:
+        if self.enforce_sampling_conditions:
+            gains.validate_sampling_conditions()
+        super().set_gains(gains)
+        contraction = np.eye(6) - gains.h_s * self._M_lower_inv @ gains.K_v
+        if np.linalg.norm(contraction) < ZERO_CONTRACTION_NORM:
+            contraction = np.zeros((6, 6))
+        self._velocity_contraction = contraction  # I - h M_lower^-1 K_v
+        self._pose_contraction = np.eye(6) - gains.h_s * gains.K_p  # I - h K_p
+
+    def tau2_bar(self, b_bar: np.ndarray, c_bar: float) -> tuple:
+        """(tau2_bar (6,), branch): eq. (32) with the minimum-norm root, else eq. (46).
+
+        The note: sign = +1 when o^T b_bar >= 0, else -1; rule "vertex" always takes (46).
+        """
+        h2 = self.gains.h_s ** 2
+        vertex = -b_bar / (2.0 * h2)
+        if self.gains.tau2_rule == "vertex":
+            return vertex, "vertex"
+        discriminant = float(b_bar @ b_bar) - 4.0 * h2 * c_bar
+        if discriminant < 0.0:
+            return vertex, "real_part"
+        sign = 1.0 if float(ONES @ b_bar) >= 0.0 else -1.0
+        return vertex + sign * np.sqrt(discriminant / 6.0) / (2.0 * h2) * ONES, "root"
+
+    def prediction_error(self, U, x, nu_err, tau2, p_bar) -> np.ndarray:
+        """e (6,): the predicted nu~_(n+1) with M_lower for M (the note, (33)-(34))."""
+        h = self.gains.h_s
+        r_hat = -phi(U, x)
+        return (self._velocity_contraction @ nu_err
+                + h * self._M_lower_inv @ (tau2 + p_bar - r_hat))
+
+    def step(self, t_s, eta_m, nu_m, ref_n, ref_n1):
+        g = self.gains
+        h = g.h_s
+        eta_m = np.asarray(eta_m, dtype=float)
+        nu_m = np.asarray(nu_m, dtype=float)
+        err = tracking_errors(eta_m, nu_m, ref_n, ref_n1, g.K_p, h)
+        x = regressor_vectors(eta_m, nu_m)
+        r_hat = -phi(self.U, x)  # eq. (24)
+        tau1 = -g.K_v @ err.nu_err - (g.M_lower / h) @ (err.v_ref - err.v_ref_next) - r_hat
+        b_bar = 2.0 * h * self._velocity_contraction @ err.nu_err  # eq. (30)
+        c_bar = float(2.0 * err.a @ self._pose_contraction @ err.eta_err + err.a @ err.a)
+        tau2_bar, branch = self.tau2_bar(b_bar, c_bar)
+        tau2 = g.M_lower @ tau2_bar  # eq. (31)
+        tau = tau1 + tau2  # eq. (22)
+
+        adapted = self._previous is not None  # no nu_m,-1 and tau_-1 at n = 0
+        if adapted:
+            nu_prev, tau_prev = self._previous
+            p_bar = g.M_lower @ (nu_m - nu_prev) / h - tau_prev  # Sec. III-C, with tau_(n-1)
+            e = self.prediction_error(self.U, x, err.nu_err, tau2, p_bar)
+            self._adapt(phi_gradient(2.0 * h * self._M_lower_inv @ e, x), 1.0)  # (33)-(34)
+        self._previous = (nu_m.copy(), tau.copy())
+
+        A_p, A_v = self._pose_contraction, self._velocity_contraction
+        delta_Q = (h * h * tau2_bar @ tau2_bar + b_bar @ tau2_bar + c_bar
+                   + err.eta_err @ (A_p.T @ A_p - np.eye(6)) @ err.eta_err
+                   + err.nu_err @ (A_v.T @ A_v - np.eye(6)) @ err.nu_err)  # eq. (25)
+        Q = float(err.eta_err @ err.eta_err + err.nu_err @ err.nu_err)  # eq. (17)
+        self.last = StepDiagnostics(t_s, err.eta_err, err.nu_err, tau, Q, float(delta_Q),
+                                    branch, self.U_norms, adapted)
+        return tau
+
+
+class DAAC(AdaptiveLaw):
+    """Design II, paper eqs. (48)-(52) as corrected by the note. U[15] is U_16 (estimates M)."""
+
+    design = "DAAC"
+    n_blocks = DAAC_BLOCKS
+
+    def initial_estimates(self) -> np.ndarray:
+        """U_i(0) = 0 and U_16(0) = M_lower (the note)."""
+        U = np.zeros((self.n_blocks, 6, 6))
+        U[N_BLOCKS] = self.gains.M_lower
+        return U
+
+    def speed_gradient(self, x, d, nu_err) -> np.ndarray:
+        """dQ'/dU_i (16, 6, 6): nu~ x_i^T (masked) and nu~ d^T for U_16 (the note, (50)/(52))."""
+        out = np.empty((self.n_blocks, 6, 6))
+        out[:N_BLOCKS] = phi_gradient(nu_err, x)
+        out[N_BLOCKS] = np.outer(nu_err, d)
+        return out
+
+    def step(self, t_s, eta_m, nu_m, ref_n, ref_n1):
+        g = self.gains
+        h = g.h_s
+        eta_m = np.asarray(eta_m, dtype=float)
+        nu_m = np.asarray(nu_m, dtype=float)
+        err = tracking_errors(eta_m, nu_m, ref_n, ref_n1, g.K_p, h)
+        x = regressor_vectors(eta_m, nu_m)
+        d = (err.v_ref_next - err.v_ref) / h  # eq. (51), sign as the note fixes it
+        tau = (phi(self.U[:N_BLOCKS], x) + self.U[N_BLOCKS] @ d - g.K_v @ err.nu_err
+               - err.J_n.T @ err.eta_err)  # eq. (48)
+        self._adapt(self.speed_gradient(x, d, err.nu_err), h)  # eq. (52)
+
+        Q = 0.5 * float(err.eta_err @ err.eta_err + err.nu_err @ g.M_lower @ err.nu_err)
+        delta_Q = -h * float(err.eta_err @ g.K_p @ err.eta_err + err.nu_err @ g.K_v @ err.nu_err)
+        self.last = StepDiagnostics(t_s, err.eta_err, err.nu_err, tau, Q, delta_Q, "none",
+                                    self.U_norms, True)
+        return tau
+
+
+def make_law(design: str, gains: AdaptiveGains, **kwargs) -> AdaptiveLaw:
+    """DAC or DAAC by name."""
+    if design == "DAC":
+        return DAC(gains, **kwargs)
+    if design == "DAAC":
+        return DAAC(gains, **kwargs)
+    raise ValueError(f"design must be one of {DESIGNS}, got {design!r}")
