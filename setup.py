@@ -34,6 +34,10 @@ setup(
     entry_points={
         'console_scripts': [
             'rov-sim = rov_adaptive_control.sim_cli:main',
+            'plant_sim = rov_plant_sim.plant_node:main',
+            'reference_path = rov_adaptive_control.reference_node:main',
+            'adaptive_controller = rov_adaptive_control.controller_node:main',
+            'rov-mission = rov_adaptive_control.mission:main',
         ],
     },
 )

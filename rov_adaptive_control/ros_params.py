@@ -1,0 +1,95 @@
+"""Parameter declaration helpers and the main() of every node (no equations here).
+
+Every parameter is declared with a ParameterDescriptor: a description that states the unit,
+a FloatingPointRange / IntegerRange where one applies, read_only for structure.
+"""
+import math
+
+import rclpy
+from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
+                                ParameterType)
+from rclpy.executors import ExternalShutdownException
+from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy)
+
+# Reliable, volatile, deep enough that real-time mode never blocks on one slow reader.
+STREAM_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=50,
+                        reliability=ReliabilityPolicy.RELIABLE,
+                        durability=DurabilityPolicy.VOLATILE)
+# Streams a recorder must see completely (wrench, ground truth, controller state): a reader
+# that matches a few samples late still receives the last 1000 messages.
+RECORD_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
+                        reliability=ReliabilityPolicy.RELIABLE,
+                        durability=DurabilityPolicy.TRANSIENT_LOCAL)
+# The latest value is kept for late joiners (reference window, path).
+LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                         reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+CLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
+                       reliability=ReliabilityPolicy.RELIABLE,
+                       durability=DurabilityPolicy.VOLATILE)
+
+BIG = 1e9  # upper end of "practically unbounded" ranges
+
+
+def float_range(lo: float, hi: float, step: float = 0.0) -> list:
+    return [FloatingPointRange(from_value=float(lo), to_value=float(hi), step=float(step))]
+
+
+def int_range(lo: int, hi: int, step: int = 1) -> list:
+    return [IntegerRange(from_value=int(lo), to_value=int(hi), step=int(step))]
+
+
+def declare(node, name: str, default, description: str, *, read_only: bool = False,
+            lo=None, hi=None, constraints: str = "", dynamic_typing: bool = False):
+    """Declare one parameter with its descriptor; ranges from lo/hi by the default's type.
+
+    A range on an array parameter is checked by rclpy element-wise for double/integer arrays
+    only through our own callback, so the range is stated in the descriptor and checked again
+    by the node's validation."""
+    descriptor = ParameterDescriptor(description=description, read_only=read_only,
+                                     additional_constraints=constraints,
+                                     dynamic_typing=dynamic_typing)
+    if lo is not None and hi is not None:
+        if isinstance(default, bool):
+            pass
+        elif isinstance(default, int):
+            descriptor.integer_range = int_range(lo, hi)
+        elif isinstance(default, float):
+            descriptor.floating_point_range = float_range(lo, hi)
+        elif isinstance(default, (list, tuple)) and default and isinstance(default[0], float):
+            descriptor.floating_point_range = float_range(lo, hi)
+    return node.declare_parameter(name, default, descriptor)
+
+
+def check_vector(name: str, values, length, lo: float, hi: float, unit: str):
+    """A list of floats of the given length(s), finite, within [lo, hi]; ValueError naming
+    the rule otherwise."""
+    lengths = (length,) if isinstance(length, int) else tuple(length)
+    values = list(values)
+    if len(values) not in lengths:
+        raise ValueError(f"{name} must have {' or '.join(map(str, lengths))} elements, "
+                         f"got {len(values)}")
+    for i, v in enumerate(values):
+        if not math.isfinite(v):
+            raise ValueError(f"{name}[{i}] must be finite, got {v!r}")
+        if v < lo or v > hi:
+            raise ValueError(f"{name}[{i}] = {v!r} {unit} is outside [{lo:g}, {hi:g}]")
+    return values
+
+
+def run_node(node_class, args=None) -> None:
+    """main() body of every node, as ros2/demos demo_nodes_py talker does it."""
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = node_class()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
+PARAMETER_TYPES = ParameterType

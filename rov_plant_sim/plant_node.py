@@ -1,0 +1,288 @@
+"""ROS 2 node `plant_sim`: the sampled plant (rov_plant_sim.plant.PlantSimulator) on topics.
+
+Publishes the measured state (/rov/odometry), the true state (/rov/odometry/ground_truth),
+/clock (mission time t_n = n h) and /diagnostics; subscribes /rov/wrench.
+
+Lock-step protocol (mode = lockstep):
+  * start: wait until the controller (a subscriber of odometry and a publisher of the wrench),
+    the reference (a subscriber of /clock, a publisher of every topic in start_publishers) and
+    min_ground_truth_subscribers readers of the ground truth are matched, then publish
+    sample 0;
+  * at sample n: publish /clock = t_n, the ground truth, then the measurement of sample n
+    (noise drawn once per sample: 6 eta then 6 nu draws, as simulate() does);
+  * advance to t_(n+1) (plant.step with that wrench held, ZOH) only when the wrench stamped
+    t_n arrives. Until then sample n is re-published unchanged every republish_period_s (a
+    late-joining or restarted controller is fine; the controller answers a repeat with the
+    same wrench);
+  * timeout rule: when no wrench stamped t_n came within wrench_timeout_s (wall time) the plant
+    advances with the previously applied wrench (zero before the first), counts it in
+    `wrench_timeouts` and warns. Wrenches stamped other than t_n are ignored and counted.
+  * end: after duration_s (round(duration_s / h) samples, as Scenario.steps) it stops stepping
+    and publishes a final diagnostic with finished = true; it keeps spinning until shut down.
+Real-time (mode = realtime): a wall timer at 1/h steps the plant with the latest received
+wrench held (ZOH) and counts `late_wrenches` (the latest wrench was not stamped t_n).
+"""
+import numpy as np
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from geometry_msgs.msg import WrenchStamped
+from nav_msgs.msg import Odometry
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
+
+from rov_adaptive_control import ros_conversions as rc
+from rov_adaptive_control.reference import PATH_NAMES, make_path
+from rov_adaptive_control.ros_params import (CLOCK_QOS, RECORD_QOS, STREAM_QOS, check_vector, declare,
+                                             run_node)
+from rov_adaptive_control.simulation import Scenario, plant_params
+from rov_plant_sim.plant import PlantSimulator
+
+MODES = ("lockstep", "realtime")
+
+
+class PlantNode(Node):
+    """The plant simulator node; kwargs go to rclpy.node.Node (context, parameter_overrides)."""
+
+    def __init__(self, **kwargs):
+        super().__init__("plant_sim", **kwargs)
+        p = self._declare_parameters()
+        self.mode = p["mode"]
+        self.h_s = p["h_s"]
+        scenario = Scenario(path=p["path"], duration_s=p["duration_s"], h_s=p["h_s"],
+                            substeps=p["substeps"], noise=p["noise"],
+                            noise_scale=p["noise_scale"], seed=p["seed"],
+                            mass_events=p["mass_events"],
+                            initial_offset=tuple(p["initial_offset"]))
+        scenario.validate()
+        path = make_path(scenario.path)
+        params = plant_params(scenario, path)
+        self.noise = params.noise
+        self.plant = PlantSimulator(params, scenario.h_s,
+                                    path.sample(0.0).eta_r + np.asarray(scenario.initial_offset),
+                                    seed=scenario.seed)
+        self.steps = scenario.steps
+        self.sigma_eta = np.asarray(self.noise.sigma_eta) if self.noise.enabled else np.zeros(6)
+        self.sigma_nu = np.asarray(self.noise.sigma_nu) if self.noise.enabled else np.zeros(6)
+
+        self.odom_pub = self.create_publisher(Odometry, p["odometry_topic"], STREAM_QOS)
+        self.truth_pub = self.create_publisher(Odometry, p["ground_truth_topic"], RECORD_QOS)
+        self.diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        self.clock_pub = self.create_publisher(Clock, "/clock", CLOCK_QOS) \
+            if p["publish_clock"] else None
+        self.wrench_sub = self.create_subscription(WrenchStamped, p["wrench_topic"],
+                                                   self._on_wrench, STREAM_QOS)
+
+        self.started = False
+        self.finished = False
+        self.tau_held = np.zeros(6)
+        self.tau_latest = None          # realtime: (n, tau) of the latest wrench
+        self.counters = dict(wrenches_received=0, wrenches_ignored=0, wrench_timeouts=0,
+                             late_wrenches=0, republished=0, invalid_wrenches=0)
+        self.events_applied = []
+        self._sample_msgs = None        # (clock, truth, odom) of the current sample
+        self._sample_wall_s = 0.0
+        self._last_publish_wall_s = 0.0
+        self._last_diag_wall_s = 0.0
+        self._last_wait_log_s = self._wall_s()
+        period = self.h_s if self.mode == "realtime" else min(0.05, p["republish_period_s"])
+        self.timer = self.create_timer(period, self._on_timer)
+        self.get_logger().info(
+            f"plant_sim: mode {self.mode}, h = {self.h_s} s, {self.steps} samples, noise "
+            f"{'on' if self.noise.enabled else 'off'} (seed {scenario.seed}), mass events "
+            f"{[e.name for e in params.mass_events]}")
+
+    # --- parameters -----------------------------------------------------------------------
+    def _declare_parameters(self) -> dict:
+        ro = dict(read_only=True)
+        specs = [
+            ("mode", "lockstep", "lockstep: advance to t_(n+1) only on the wrench stamped t_n; "
+             "realtime: wall timer at 1/h, ZOH of the latest wrench", ro, None, None,
+             "one of: " + ", ".join(MODES)),
+            ("path", "paper_mission", "reference path whose eta_r(0) (+ initial_offset) is the "
+             "initial pose", ro, None, None, "one of: " + ", ".join(PATH_NAMES)),
+            ("initial_offset", [0.0] * 6, "eta(0) - eta_r(0): m (x, y, z), rad (phi, theta, "
+             "psi)", ro, -1e3, 1e3, "6 elements"),
+            ("h_s", 0.05, "sampling period h, s", ro, 1e-4, 10.0, ""),
+            ("substeps", 10, "RK4 substeps per sample (wrench held over the sample)", ro, 1,
+             1000, ""),
+            ("noise", False, "measurement noise on (Gaussian, the note's sigmas)", ro, None,
+             None, ""),
+            ("noise_scale", 1.0, "factor on the noise sigmas, dimensionless", ro, 0.0, 100.0, ""),
+            ("seed", 0, "seed of numpy.random.default_rng for the noise", ro, 0, 2**31 - 1, ""),
+            ("mass_events", True, "apply the payload mass steps of the path (Section V)", ro,
+             None, None, ""),
+            ("duration_s", 300.0, "run length, s; the plant stops after round(duration_s/h) "
+             "samples", ro, 1e-3, 1e7, ""),
+            ("wrench_timeout_s", 30.0, "lockstep: wall time to wait for the wrench stamped "
+             "t_n before advancing with the previous wrench (counted), s", {}, 1e-3, 3600.0,
+             ""),
+            ("republish_period_s", 1.0, "lockstep: re-publish sample n this often (wall s) "
+             "while its wrench is missing", {}, 1e-3, 3600.0, ""),
+            ("min_ground_truth_subscribers", 0, "lockstep: wait for this many ground-truth "
+             "readers before sample 0", ro, 0, 100, ""),
+            ("start_publishers", ["/rov/reference/window"], "lockstep: topics that must have "
+             "a publisher before sample 0", ro, None, None, ""),
+            ("publish_clock", True, "publish /clock (mission time t_n); required in lockstep",
+             ro, None, None, ""),
+            ("odometry_topic", "/rov/odometry", "measured state (nav_msgs/Odometry)", ro, None,
+             None, ""),
+            ("ground_truth_topic", "/rov/odometry/ground_truth", "true state "
+             "(nav_msgs/Odometry)", ro, None, None, ""),
+            ("wrench_topic", "/rov/wrench", "commanded wrench (geometry_msgs/WrenchStamped)", ro,
+             None, None, ""),
+        ]
+        for name, default, desc, extra, lo, hi, constraints in specs:
+            declare(self, name, default, desc, lo=lo, hi=hi, constraints=constraints, **extra)
+        p = {name: self.get_parameter(name).value for name, *_ in specs}
+        if p["mode"] not in MODES:
+            raise ValueError(f"mode must be one of {MODES}, got {p['mode']!r}")
+        if p["mode"] == "lockstep" and not p["publish_clock"]:
+            raise ValueError("lockstep mode needs publish_clock = true")
+        check_vector("initial_offset", p["initial_offset"], 6, -1e3, 1e3, "m/rad")
+        p["start_publishers"] = [t for t in p["start_publishers"] if t]
+        return p
+
+    # --- helpers --------------------------------------------------------------------------
+    def _wall_s(self) -> float:
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    def _peers_ready(self) -> tuple:
+        missing = []
+        if self.odom_pub.get_subscription_count() < 1:
+            missing.append("odometry subscriber (controller)")
+        if self.wrench_sub.get_publisher_count() < 1:
+            missing.append("wrench publisher (controller)")
+        if self.clock_pub is not None and self.mode == "lockstep" \
+                and self.clock_pub.get_subscription_count() < 1:
+            missing.append("/clock subscriber (reference)")
+        for topic in self.get_parameter("start_publishers").value:
+            if topic and self.count_publishers(topic) < 1:
+                missing.append(f"publisher of {topic}")
+        need = self.get_parameter("min_ground_truth_subscribers").value
+        if self.truth_pub.get_subscription_count() < need:
+            missing.append(f"{need} ground-truth subscriber(s)")
+        return not missing, missing
+
+    def _make_sample(self) -> None:
+        """Measure sample n once (noise drawn here) and keep its messages for re-publishing."""
+        n = self.plant.n
+        stamp = rc.sample_stamp(n, self.h_s)
+        eta_m, nu_m = self.plant.measure()
+        truth = rc.state_to_odometry(stamp, self.plant.eta, self.plant.nu)
+        odom = rc.state_to_odometry(stamp, eta_m, nu_m, self.sigma_eta, self.sigma_nu)
+        self._sample_msgs = (Clock(clock=stamp), truth, odom)
+        self._sample_wall_s = self._wall_s()
+
+    def _publish_sample(self) -> None:
+        clock, truth, odom = self._sample_msgs
+        if self.clock_pub is not None:
+            self.clock_pub.publish(clock)
+        self.truth_pub.publish(truth)
+        self.odom_pub.publish(odom)
+        self._last_publish_wall_s = self._wall_s()
+
+    def _advance(self, tau) -> None:
+        """plant.step over [t_n, t_(n+1)] with tau held; then the next sample or the end."""
+        self.tau_held = np.array(tau, dtype=float)
+        events = self.plant.step(self.tau_held)
+        for name in events:
+            self.events_applied.append((name, self.plant.t_s))
+            self.get_logger().info(f"mass event {name!r} took effect before t = "
+                                   f"{self.plant.t_s:.3f} s")
+        if self.plant.n >= self.steps:
+            self.finished = True
+            self._sample_msgs = None
+            self.get_logger().info(f"finished: {self.plant.n} samples, t = {self.plant.t_s:g} s")
+            self._publish_diagnostics(final=True)
+            return
+        self._make_sample()
+        self._publish_sample()
+
+    # --- callbacks ------------------------------------------------------------------------
+    def _on_wrench(self, msg: WrenchStamped) -> None:
+        try:
+            tau = rc.wrench_to_tau(msg)
+            n = rc.sample_index(msg.header.stamp, self.h_s)
+        except ValueError as exc:
+            self.counters["invalid_wrenches"] += 1
+            self.get_logger().warn(f"wrench refused: {exc}", throttle_duration_sec=5.0)
+            return
+        self.counters["wrenches_received"] += 1
+        if self.mode == "realtime":
+            self.tau_latest = (n, tau)
+            return
+        if not self.started or self.finished or self._sample_msgs is None \
+                or n != self.plant.n:
+            self.counters["wrenches_ignored"] += 1   # a repeat or stale answer
+            return
+        self._advance(tau)
+
+    def _on_timer(self) -> None:
+        now = self._wall_s()
+        if self.finished:
+            if now - self._last_diag_wall_s >= 1.0:
+                self._publish_diagnostics(final=True)   # repeated for late readers
+            return
+        if not self.started:
+            ready, missing = self._peers_ready() if self.mode == "lockstep" else (True, [])
+            if not ready:
+                if now - self._last_wait_log_s > 5.0:
+                    self._last_wait_log_s = now
+                    self.get_logger().info("waiting for " + ", ".join(missing))
+                return
+            self.started = True
+            self.get_logger().info("peers matched: publishing sample 0")
+            self._make_sample()
+            self._publish_sample()
+            return
+        if self.mode == "realtime":
+            self._realtime_tick()
+        else:
+            self._lockstep_watchdog(now)
+        if now - self._last_diag_wall_s >= 1.0:
+            self._publish_diagnostics()
+
+    def _realtime_tick(self) -> None:
+        if self.tau_latest is None or self.tau_latest[0] != self.plant.n:
+            self.counters["late_wrenches"] += 1
+        tau = self.tau_held if self.tau_latest is None else self.tau_latest[1]
+        self._advance(tau)
+
+    def _lockstep_watchdog(self, now: float) -> None:
+        if now - self._sample_wall_s >= self.get_parameter("wrench_timeout_s").value:
+            self.counters["wrench_timeouts"] += 1
+            self.get_logger().warn(
+                f"no wrench stamped t = {self.plant.t_s:.3f} s within "
+                f"{self.get_parameter('wrench_timeout_s').value} s: holding the previous wrench "
+                f"(timeouts: {self.counters['wrench_timeouts']})")
+            self._advance(self.tau_held)
+        elif now - self._last_publish_wall_s >= self.get_parameter("republish_period_s").value:
+            self.counters["republished"] += 1
+            self._publish_sample()
+
+    def diagnostic_status(self, final: bool = False) -> DiagnosticStatus:
+        bad = self.counters["wrench_timeouts"] + self.counters["late_wrenches"]
+        level = DiagnosticStatus.WARN if bad else DiagnosticStatus.OK
+        message = "finished" if self.finished else ("running" if self.started else "waiting")
+        items = [("mode", self.mode), ("sample", self.plant.n), ("t_s", rc.fmt(self.plant.t_s)),
+                 ("steps", self.steps), ("started", self.started),
+                 ("finished", self.finished), ("final", final),
+                 ("noise", self.noise.enabled),
+                 ("mass_events_applied", ",".join(f"{n}@{t:.3f}" for n, t in self.events_applied))]
+        items += list(self.counters.items())
+        return rc.status("plant_sim", level, message, items)
+
+    def _publish_diagnostics(self, final: bool = False) -> None:
+        self._last_diag_wall_s = self._wall_s()
+        msg = DiagnosticArray()
+        msg.header.stamp = rc.sample_stamp(self.plant.n, self.h_s)
+        msg.status = [self.diagnostic_status(final)]
+        self.diag_pub.publish(msg)
+
+
+def main(args=None):
+    run_node(PlantNode, args)
+
+
+if __name__ == "__main__":
+    main()
