@@ -1,0 +1,407 @@
+"""`rov-mission`: the Python stand-in for a launch file.
+
+Starts plant_sim, reference_path and adaptive_controller as separate processes (each in its own
+process group) with the config files and the command-line overrides, runs a monitor node that
+records the ground truth, the reference, the wrench and the controller state, prints progress,
+and at the end writes DIR/metrics.json (the keys of simulate(...).metrics, computed with
+rov_adaptive_control.metrics) and DIR/wrench.csv (n, t_s, tau X..N as published).
+
+Exit codes: 0 finished; 2 bad arguments; 3 a node died (named on stderr); 4 a deadline passed;
+130 interrupted (SIGINT/SIGTERM). Every child is stopped: SIGINT to its process group, SIGTERM
+after a deadline, SIGKILL after another.
+"""
+import argparse
+import contextlib
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+NODES = (
+    ("plant_sim", "rov_plant_sim.plant_node", "plant_sim.yaml"),
+    ("reference_path", "rov_adaptive_control.reference_node", "reference_path.yaml"),
+    ("adaptive_controller", "rov_adaptive_control.controller_node", "adaptive_controller.yaml"),
+)
+EXIT_OK, EXIT_USAGE, EXIT_NODE_DIED, EXIT_DEADLINE, EXIT_INTERRUPTED = 0, 2, 3, 4, 130
+
+
+def find_config_dir() -> Path:
+    """config/ of the source tree (editable install) or share/rov_adaptive_control/config."""
+    here = Path(__file__).resolve().parent
+    candidates = [here.parent / "config",
+                  Path(sys.prefix) / "share" / "rov_adaptive_control" / "config"]
+    # colcon install: <install>/lib/python3.x/site-packages/rov_adaptive_control
+    for parent in here.parents:
+        candidates.append(parent / "share" / "rov_adaptive_control" / "config")
+    for c in candidates:
+        if (c / "plant_sim.yaml").is_file():
+            return c
+    raise FileNotFoundError("no config directory with plant_sim.yaml found")
+
+
+def parse_args(argv=None) -> argparse.Namespace:
+    ap = argparse.ArgumentParser(prog="rov-mission", description=__doc__.split("\n\n")[0])
+    ap.add_argument("--design", choices=("DAC", "DAAC"), default="DAC")
+    ap.add_argument("--path", default="paper_mission",
+                    help="reference path: paper_mission | helix | lawnmower")
+    ap.add_argument("--h", type=float, default=0.05, help="sampling period, s")
+    ap.add_argument("--duration", type=float, default=300.0, help="mission time, s")
+    ap.add_argument("--mode", choices=("lockstep", "realtime"), default="lockstep")
+    ap.add_argument("--noise", choices=("on", "off"), default="off")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--mass-events", choices=("on", "off"), default="on")
+    ap.add_argument("--domain-id", type=int, default=None,
+                    help="ROS_DOMAIN_ID (default: a free one from domain_coordinator)")
+    ap.add_argument("--discovery-range", default="LOCALHOST",
+                    help="ROS_AUTOMATIC_DISCOVERY_RANGE for every process (default LOCALHOST)")
+    ap.add_argument("--out", default="out/mission", help="output directory")
+    ap.add_argument("--config-dir", default=None, help="directory of the three yaml files")
+    ap.add_argument("--param", action="append", default=[], metavar="NODE:NAME:=VALUE",
+                    help="extra parameter override, e.g. adaptive_controller:gamma:=[0.5]")
+    ap.add_argument("--timeout", type=float, default=None,
+                    help="wall-clock deadline, s (default: none)")
+    ap.add_argument("--quiet", action="store_true", help="no progress lines")
+    args = ap.parse_args(argv)
+    if not (math.isfinite(args.h) and args.h > 0) or not (math.isfinite(args.duration)
+                                                           and args.duration > 0):
+        ap.error("--h and --duration must be finite and > 0")
+    for p in args.param:
+        node, _, rest = p.partition(":")
+        if node not in [n for n, *_ in NODES] or ":=" not in rest:
+            ap.error(f"--param {p!r}: expected NODE:NAME:=VALUE with NODE one of "
+                     f"{[n for n, *_ in NODES]}")
+    return args
+
+
+def node_commands(args, config_dir: Path) -> dict:
+    """{node name: argv} of the three processes."""
+    common = [f"h_s:={args.h!r}"]
+    overrides = {
+        "plant_sim": common + [f"mode:={args.mode}", f"duration_s:={float(args.duration)!r}",
+                               f"noise:={'true' if args.noise == 'on' else 'false'}",
+                               f"seed:={args.seed}", f"path:={args.path}",
+                               f"mass_events:={'true' if args.mass_events == 'on' else 'false'}",
+                               "min_ground_truth_subscribers:=1"],
+        "reference_path": common + [f"path:={args.path}"],
+        "adaptive_controller": common + [f"design:={args.design}"],
+    }
+    for p in args.param:
+        node, _, rest = p.partition(":")
+        overrides[node].append(rest)
+    out = {}
+    for name, module, yaml in NODES:
+        argv = [sys.executable, "-m", module, "--ros-args", "--params-file",
+                str(config_dir / yaml)]
+        for o in overrides[name]:
+            argv += ["-p", o]
+        out[name] = argv
+    return out
+
+
+class Children:
+    """The node processes, each in its own session / process group."""
+
+    def __init__(self):
+        self.procs = {}
+        self.logs = []
+
+    def start(self, name: str, argv: list, env: dict, log_path: Path) -> None:
+        log = open(log_path, "wb")
+        self.logs.append(log)
+        self.procs[name] = subprocess.Popen(argv, env=env, stdout=log, stderr=subprocess.STDOUT,
+                                            stdin=subprocess.DEVNULL, start_new_session=True)
+
+    def dead(self) -> list:
+        return [(n, p.returncode) for n, p in self.procs.items() if p.poll() is not None]
+
+    def stop(self, deadline_s: float = 10.0) -> None:
+        """SIGINT each group, SIGTERM after deadline_s, SIGKILL after as long again."""
+        for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
+            alive = [p for p in self.procs.values() if p.poll() is None]
+            for p in alive:
+                with contextlib.suppress(ProcessLookupError, PermissionError):
+                    os.killpg(p.pid, sig)
+            end = time.monotonic() + deadline_s
+            while time.monotonic() < end and any(p.poll() is None for p in alive):
+                time.sleep(0.05)
+            if all(p.poll() is not None for p in self.procs.values()):
+                break
+        for p in self.procs.values():
+            # the group may hold grandchildren; make sure none survive
+            with contextlib.suppress(ProcessLookupError, PermissionError):
+                os.killpg(p.pid, signal.SIGKILL)
+            with contextlib.suppress(subprocess.TimeoutExpired):
+                p.wait(timeout=deadline_s)
+        for log in self.logs:
+            log.close()
+
+
+def run(args) -> int:
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    config_dir = Path(args.config_dir) if args.config_dir else find_config_dir()
+    with contextlib.ExitStack() as stack:
+        domain = args.domain_id
+        if domain is None:
+            import domain_coordinator
+            domain = stack.enter_context(domain_coordinator.domain_id())
+        os.environ["ROS_DOMAIN_ID"] = str(domain)
+        os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = args.discovery_range
+        return _run_in_domain(args, out, config_dir, int(domain))
+
+
+def _run_in_domain(args, out: Path, config_dir: Path, domain: int) -> int:
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.signals import SignalHandlerOptions
+
+    stop = {"signal": None}
+
+    def on_signal(signum, _frame):
+        stop["signal"] = signum
+
+    old_handlers = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+    children = Children()
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=domain,
+               signal_handler_options=SignalHandlerOptions.NO)
+    monitor = MissionMonitor(args, context=context)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(monitor)
+    say = (lambda *_: None) if args.quiet else (lambda s: print(s, flush=True))
+    code = EXIT_OK
+    try:
+        env = dict(os.environ)
+        for name, argv in node_commands(args, config_dir).items():
+            children.start(name, argv, env, out / f"{name}.log")
+        say(f"rov-mission: {args.design}, {args.path}, h = {args.h} s, {args.duration} s, "
+            f"{args.mode}, noise {args.noise}, seed {args.seed}, ROS_DOMAIN_ID={domain}, "
+            f"logs in {out}")
+        wall_end = None if args.timeout is None else time.monotonic() + args.timeout
+        last_print = 0.0
+        while True:
+            executor.spin_once(timeout_sec=0.05)
+            if stop["signal"] is not None:
+                print(f"rov-mission: interrupted ({signal.Signals(stop['signal']).name}), "
+                      "stopping the nodes", file=sys.stderr)
+                code = EXIT_INTERRUPTED
+                break
+            dead = children.dead()
+            if dead:
+                name, rc_ = dead[0]
+                print(f"rov-mission: node {name} died (exit code {rc_}); stopping the others. "
+                      f"See {out / (name + '.log')}", file=sys.stderr)
+                code = EXIT_NODE_DIED
+                break
+            if monitor.complete():
+                break
+            if wall_end is not None and time.monotonic() > wall_end:
+                print(f"rov-mission: deadline of {args.timeout} s passed at t = "
+                      f"{monitor.sim_time_s():.2f} s", file=sys.stderr)
+                code = EXIT_DEADLINE
+                break
+            if time.monotonic() - last_print > 2.0:
+                last_print = time.monotonic()
+                say(monitor.progress_line())
+    finally:
+        children.stop()
+        executor.shutdown(timeout_sec=5.0)
+        monitor.destroy_node()
+        rclpy.try_shutdown(context=context)
+        for s, h in old_handlers.items():
+            signal.signal(s, h)
+    if code == EXIT_OK:
+        metrics = monitor.metrics()
+        (out / "metrics.json").write_text(json.dumps(_nan_to_none(metrics), indent=2,
+                                                     default=_json_default, allow_nan=False))
+        monitor.write_wrench_csv(out / "wrench.csv")
+        say(monitor.progress_line())
+        say(f"rov-mission: wrote {out / 'metrics.json'}: rms_pos_m = {metrics['rms_pos_m']:.4g} m, "
+            f"bounded = {metrics['bounded']}")
+    return code
+
+
+def _make_monitor_class():
+    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+    from geometry_msgs.msg import WrenchStamped
+    from nav_msgs.msg import Odometry
+    from rclpy.node import Node
+    from rclpy.qos import QoSProfile
+    from trajectory_msgs.msg import MultiDOFJointTrajectory
+
+    from rov_adaptive_control import ros_conversions as rc
+    from rov_adaptive_control.metrics import error_norms, is_bounded, summarize
+    from rov_adaptive_control.reference import make_path
+    from rov_adaptive_control.ros_params import RECORD_QOS
+    from rov_adaptive_control.simulation import Scenario, steady_state_start_s
+    from rov_adaptive_control.tracking import tracking_errors
+
+    class _MissionMonitor(Node):
+        """Records ground truth, reference window, wrench and controller state by sample n
+        and turns them into the metrics of simulate() (true states at t_n)."""
+
+        def __init__(self, args, **kwargs):
+            super().__init__("mission_monitor", **kwargs)
+            self.args = args
+            self.h_s = args.h
+            self.scenario = Scenario(path=args.path, duration_s=args.duration, h_s=args.h,
+                                     noise=args.noise == "on", seed=args.seed,
+                                     mass_events=args.mass_events == "on")
+            self.ss_start_s = steady_state_start_s(self.scenario, make_path(args.path))
+            self.truth, self.refs, self.wrench, self.state = {}, {}, {}, {}
+            self.final = None
+            self.diverged_at = None
+            self.rows = {k: [] for k in ("eta_err", "nu_err", "nu_vr")}
+            self.branches = []
+            self.k = 0
+            self.wall_start = time.perf_counter()
+            self.wall_first = None
+            qos = QoSProfile(depth=RECORD_QOS.depth, reliability=RECORD_QOS.reliability,
+                             durability=RECORD_QOS.durability, history=RECORD_QOS.history)
+            self.create_subscription(MultiDOFJointTrajectory, "/rov/reference/window",
+                                     self._on_window, qos)
+            self.create_subscription(WrenchStamped, "/rov/wrench", self._on_wrench, qos)
+            self.create_subscription(DiagnosticStatus, "/rov/controller/state", self._on_state,
+                                     qos)
+            self.create_subscription(DiagnosticArray, "/diagnostics", self._on_diag, 50)
+            self.create_subscription(Odometry, "/rov/odometry/ground_truth", self._on_truth, qos)
+
+        def _on_truth(self, msg):
+            n = rc.sample_index(msg.header.stamp, self.h_s)
+            if self.wall_first is None:
+                self.wall_first = time.perf_counter()
+            self.truth[n] = rc.odometry_to_state(msg)
+            self._process()
+
+        def _on_window(self, msg):
+            self.refs.update(rc.window_to_references(msg, self.h_s))
+            self._process()
+
+        def _on_wrench(self, msg):
+            self.wrench[rc.sample_index(msg.header.stamp, self.h_s)] = rc.wrench_to_tau(msg)
+
+        def _on_state(self, msg):
+            values = rc.status_values(msg)
+            self.state[int(values["sample"])] = values
+            self._process()
+
+        def _on_diag(self, msg):
+            for st in msg.status:
+                if st.name == "plant_sim":
+                    values = rc.status_values(st)
+                    if values.get("finished") == "True":
+                        self.final = values
+
+        def _process(self):
+            while self.diverged_at is None and self.k in self.truth and self.k in self.state \
+                    and self.k in self.refs and self.k + 1 in self.refs:
+                k = self.k
+                eta, nu = self.truth[k]
+                values = self.state[k]
+                K_p = np.diag(rc.status_vector(values, "K_p", 6))
+                err = tracking_errors(eta, nu, self.refs[k], self.refs[k + 1], K_p, self.h_s)
+                tau = rc.status_vector(values, "tau", 6)
+                if not (is_bounded(err.eta_err, err.nu_err) and np.all(np.isfinite(tau))):
+                    self.diverged_at = k * self.h_s
+                    break
+                self.rows["eta_err"].append(err.eta_err)
+                self.rows["nu_err"].append(err.nu_err)
+                self.rows["nu_vr"].append(nu - self.refs[k].v_r)
+                self.branches.append(values["tau2_branch"])
+                for d in (self.truth, self.state):
+                    d.pop(k, None)
+                self.refs.pop(k, None)
+                self.k += 1
+
+        def steps_expected(self) -> int:
+            return self.scenario.steps
+
+        def complete(self) -> bool:
+            if self.diverged_at is not None:
+                return True
+            return self.final is not None and self.k >= int(self.final["steps"]) \
+                and len(self.wrench) >= int(self.final["steps"])
+
+        def sim_time_s(self) -> float:
+            return self.k * self.h_s
+
+        def _norms(self):
+            arr = {k: np.array(v).reshape(-1, 6) for k, v in self.rows.items()}
+            return error_norms(arr["eta_err"], arr["nu_err"], arr["nu_vr"])
+
+        def progress_line(self) -> str:
+            if self.k == 0:
+                return "rov-mission: waiting for the nodes (sample 0)"
+            s = summarize(np.arange(self.k) * self.h_s, self._norms(), self.ss_start_s)
+            return (f"t = {self.k * self.h_s:8.2f} s / {self.args.duration:g} s   "
+                    f"rms |pos err| {s['rms_pos_m']:.4g} m   rms |att err| "
+                    f"{s['rms_att_rad']:.4g} rad   rms |nu err| {s['rms_nu_err']:.4g}")
+
+        def metrics(self) -> dict:
+            t = np.arange(self.k) * self.h_s
+            wall = time.perf_counter() - (self.wall_first or self.wall_start)
+            return {
+                "design": self.args.design,
+                "path": self.args.path,
+                "h_s": self.h_s,
+                "duration_s": self.args.duration,
+                "seed": self.args.seed,
+                "noise": self.args.noise,
+                "noise_scale": self.scenario.noise_scale,
+                "mass_events": self.scenario.mass_events,
+                "bounded": self.diverged_at is None,
+                "diverged_at_s": self.diverged_at,
+                "ss_start_s": self.ss_start_s,
+                **summarize(t, self._norms(), self.ss_start_s),
+                "steps": self.k,
+                "wall_time_s": wall,
+                "real_time_factor": (self.k * self.h_s / wall) if wall > 0 else float("inf"),
+                "tau2_branch_counts": {b: self.branches.count(b)
+                                       for b in sorted(set(self.branches))},
+            }
+
+        def write_wrench_csv(self, path) -> None:
+            ns = sorted(self.wrench)
+            rows = np.array([[n, n * self.h_s, *self.wrench[n]] for n in ns]).reshape(-1, 8)
+            np.savetxt(path, rows, fmt="%.17g", delimiter=",",
+                       header="n,t_s,X_N,Y_N,Z_N,K_Nm,M_Nm,N_Nm", comments="")
+
+    return _MissionMonitor
+
+
+def MissionMonitor(args, **kwargs):  # noqa: N802  (a factory that keeps rclpy imports lazy)
+    return _make_monitor_class()(args, **kwargs)
+
+
+def _nan_to_none(value):
+    """NaN (an empty steady-state window) is written as null, as summarize() documents."""
+    if isinstance(value, dict):
+        return {k: _nan_to_none(v) for k, v in value.items()}
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def _json_default(value):
+    if isinstance(value, (np.floating, np.integer)):
+        return value.item()
+    raise TypeError(f"not JSON serialisable: {value!r}")
+
+
+def main(argv=None) -> int:
+    args = parse_args(argv)
+    try:
+        return run(args)
+    except FileNotFoundError as exc:
+        print(f"rov-mission: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+
+
+if __name__ == "__main__":
+    sys.exit(main())
