@@ -5,6 +5,7 @@ The true state (eta, nu) is only ever changed by `step`; `measure` adds noise to
 import numpy as np
 
 from rov_plant_sim.dynamics import RigidBody
+from rov_plant_sim.fast_dynamics import FastStateDerivative
 from rov_plant_sim.integrators import rk4_step
 from rov_plant_sim.parameters import PlantParams
 
@@ -30,6 +31,7 @@ class PlantSimulator:
         self.t0_s = float(t0_s)
         self._events = sorted(params.mass_events, key=lambda e: e.t_s)
         self._configurations = self._mass_configurations()
+        self._derivatives = [FastStateDerivative(body) for body in self._configurations]
         self._rng = np.random.default_rng(seed)
         self.n = 0
         self.eta = np.array(eta0, dtype=float)
@@ -84,6 +86,7 @@ class PlantSimulator:
         tau = np.asarray(tau, dtype=float)
         if tau.shape != (6,) or not np.all(np.isfinite(tau)):
             raise ValueError(f"tau must be a finite (6,) wrench, got {tau!r}")
+        tau_values = tau.tolist()
         substeps = self.params.substeps
         dt = self.h_s / substeps
         t_n = self.t_s
@@ -91,14 +94,10 @@ class PlantSimulator:
         before = self._applied_events
         for k in range(substeps):
             t_k = t_n + k * dt
-            body = self.rigid_body(t_k)
-            self._applied_events = max(self._applied_events, self.configuration_index(t_k))
-
-            def f(_t, state, body=body):
-                eta_dot, nu_dot = body.state_derivative(state[:6], state[6:], tau)
-                return np.concatenate([eta_dot, nu_dot])
-
-            x = rk4_step(f, t_k, x, dt)
+            index = self.configuration_index(t_k)
+            self._applied_events = max(self._applied_events, index)
+            derivative = self._derivatives[index]
+            x = rk4_step(lambda _t, state: derivative(state, tau_values), t_k, x, dt)
         self.eta, self.nu = x[:6], x[6:]
         self.n += 1
         return [event.name for event in self._events[before:self._applied_events]]

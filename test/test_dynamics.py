@@ -5,7 +5,9 @@ import numpy as np
 import pytest
 
 from rov_adaptive_control.regressor import phi, regressor_vectors, true_blocks
+from rov_adaptive_control.kinematics import GimbalLockError
 from rov_plant_sim.dynamics import RigidBody, coriolis
+from rov_plant_sim.fast_dynamics import FastStateDerivative
 from rov_plant_sim.integrators import rk4_step
 from rov_plant_sim.parameters import (NoiseParams, PlantParams, VehicleParams,
                                       paper_mass_events)
@@ -173,3 +175,21 @@ def test_plant_refuses_a_non_finite_wrench_and_keeps_its_state():
         plant.step(np.array([np.nan, 0, 0, 0, 0, 0]))
     assert plant.n == 0
     np.testing.assert_array_equal(plant.nu, np.zeros(6))
+
+
+@pytest.mark.parametrize("trial", range(10))
+def test_fast_right_hand_side_equals_the_matrix_form(trial):
+    eta, nu = random_state()
+    tau = RNG.normal(size=6) * 100
+    for body in configurations():
+        eta_dot, nu_dot = body.state_derivative(eta, nu, tau)
+        fast = FastStateDerivative(body)(np.concatenate([eta, nu]), tau.tolist())
+        np.testing.assert_allclose(fast, np.concatenate([eta_dot, nu_dot]), rtol=1e-12,
+                                   atol=1e-12)
+
+
+def test_fast_right_hand_side_fails_loudly_at_gimbal_lock():
+    body = configurations()[0]
+    with pytest.raises(GimbalLockError):
+        FastStateDerivative(body)(np.array([0, 0, 0, 0, np.pi / 2, 0, 0, 0, 0, 0, 0, 0.0]),
+                                  [0.0] * 6)
