@@ -4,7 +4,8 @@ Starts plant_sim, reference_path and adaptive_controller as separate processes (
 process group) with the config files and the command-line overrides, runs a monitor node that
 records the ground truth, the reference, the wrench and the controller state, prints progress,
 and at the end writes DIR/metrics.json (the keys of simulate(...).metrics, computed with
-rov_adaptive_control.metrics) and DIR/wrench.csv (n, t_s, tau X..N as published).
+rov_adaptive_control.metrics) and DIR/wrench.csv (n, t_s, tau X..N as published). DIR/pids.json names the
+processes, DIR/<node>.log holds each node's output.
 
 Exit codes: 0 finished; 2 bad arguments; 3 a node died (named on stderr); 4 a deadline passed;
 130 interrupted (SIGINT/SIGTERM). Every child is stopped: SIGINT to its process group, SIGTERM
@@ -180,6 +181,8 @@ def _run_in_domain(args, out: Path, config_dir: Path, domain: int) -> int:
         env = dict(os.environ)
         for name, argv in node_commands(args, config_dir).items():
             children.start(name, argv, env, out / f"{name}.log")
+        (out / "pids.json").write_text(json.dumps(
+            {"rov-mission": os.getpid(), **{n: p.pid for n, p in children.procs.items()}}))
         say(f"rov-mission: {args.design}, {args.path}, h = {args.h} s, {args.duration} s, "
             f"{args.mode}, noise {args.noise}, seed {args.seed}, ROS_DOMAIN_ID={domain}, "
             f"logs in {out}")

@@ -1,0 +1,167 @@
+"""ROS fixtures: one ROS_DOMAIN_ID (domain_coordinator) and one rclpy Context per test,
+executors spun in daemon threads, waits on conditions/futures with deadlines.
+
+Teardown order (avoids "terminate called without an active exception" at exit): shut the
+executor down, join its spin thread, then destroy the nodes, then shut the context down.
+"""
+import os
+import subprocess
+import sys
+import threading
+import time
+
+import pytest
+
+# Generous: the machine is shared and loaded; nothing here asserts on timing.
+DEADLINE_S = 60.0
+
+
+@pytest.fixture
+def ros_domain(monkeypatch):
+    """A free ROS_DOMAIN_ID for this test, DDS on loopback, exported for child processes."""
+    import domain_coordinator
+
+    with domain_coordinator.domain_id() as domain:
+        monkeypatch.setenv("ROS_DOMAIN_ID", str(domain))
+        monkeypatch.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+        yield int(domain)
+
+
+@pytest.fixture
+def ros_context(ros_domain):
+    import rclpy
+    from rclpy.signals import SignalHandlerOptions
+
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=ros_domain,
+               signal_handler_options=SignalHandlerOptions.NO)
+    yield context
+    rclpy.try_shutdown(context=context)
+
+
+class Spinner:
+    """A SingleThreadedExecutor spinning the added nodes in a daemon thread."""
+
+    def __init__(self, context):
+        from rclpy.executors import SingleThreadedExecutor
+
+        self.context = context
+        self.executor = SingleThreadedExecutor(context=context)
+        self.nodes = []
+        self.thread = None
+
+    def add(self, node):
+        self.nodes.append(node)
+        self.executor.add_node(node)
+        if self.thread is None:
+            self.thread = threading.Thread(target=self._spin, daemon=True)
+            self.thread.start()
+        return node
+
+    def _spin(self):
+        from rclpy.executors import ExternalShutdownException
+
+        try:
+            self.executor.spin()
+        except ExternalShutdownException:
+            pass
+
+    def close(self):
+        self.executor.shutdown(timeout_sec=10.0)
+        if self.thread is not None:
+            self.thread.join(timeout=30.0)
+        for node in reversed(self.nodes):
+            node.destroy_node()
+        self.nodes = []
+
+
+@pytest.fixture
+def spinner(ros_context):
+    s = Spinner(ros_context)
+    yield s
+    s.close()
+
+
+class Inbox:
+    """Thread-safe message lists per topic, with waits on a condition (no sleeps)."""
+
+    def __init__(self):
+        self.cond = threading.Condition()
+        self.msgs = {}
+
+    def callback(self, key):
+        def on_msg(msg):
+            with self.cond:
+                self.msgs.setdefault(key, []).append(msg)
+                self.cond.notify_all()
+        return on_msg
+
+    def get(self, key):
+        with self.cond:
+            return list(self.msgs.get(key, []))
+
+    def notify(self):
+        with self.cond:
+            self.cond.notify_all()
+
+    def wait(self, predicate, timeout=DEADLINE_S, what="condition"):
+        """Wait until predicate(self) is true; fail the test after timeout seconds."""
+        end = time.monotonic() + timeout
+        with self.cond:
+            while not predicate(self):
+                left = end - time.monotonic()
+                if left <= 0:
+                    pytest.fail(f"timed out after {timeout} s waiting for {what}")
+                self.cond.wait(timeout=min(left, 0.5))
+
+
+@pytest.fixture
+def inbox():
+    return Inbox()
+
+
+def wait_future(future, timeout=DEADLINE_S, what="future"):
+    """The result of an rclpy future completed by a spinning executor."""
+    done = threading.Event()
+    future.add_done_callback(lambda _f: done.set())
+    if not done.wait(timeout):
+        pytest.fail(f"timed out after {timeout} s waiting for {what}")
+    return future.result()
+
+
+def parameter_client(spinner, node_name):
+    """An AsyncParameterClient of node_name on a helper node spun by spinner."""
+    from rclpy.node import Node
+    from rclpy.parameter_client import AsyncParameterClient
+
+    helper = spinner.add(Node(f"param_client_{node_name}", context=spinner.context))
+    client = AsyncParameterClient(helper, node_name)
+    assert client.wait_for_services(timeout_sec=DEADLINE_S), f"{node_name} parameter services"
+    return client
+
+
+@pytest.fixture
+def run_mission(ros_domain, tmp_path):
+    """Run rov-mission (module) in a child process; returns a starter that gives the Popen.
+
+    Every process started is stopped at teardown (SIGINT, then kill after a deadline)."""
+    procs = []
+
+    def start(*args, out=None):
+        out = out or tmp_path / "mission"
+        argv = [sys.executable, "-m", "rov_adaptive_control.mission", "--domain-id",
+                str(ros_domain), "--out", str(out), *args]
+        proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                text=True, env=dict(os.environ))
+        procs.append(proc)
+        return proc, out
+
+    yield start
+    for proc in procs:
+        if proc.poll() is None:
+            proc.send_signal(2)
+            try:
+                proc.wait(timeout=30)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait(timeout=30)
