@@ -165,3 +165,96 @@ def run_mission(ros_domain, tmp_path):
             except subprocess.TimeoutExpired:
                 proc.kill()
                 proc.wait(timeout=30)
+
+
+class ControllerDriver:
+    """The test stands in for plant and reference of one controller node: sample by sample it
+    publishes the reference window and the odometry of a core PlantSimulator, waits for the
+    wrench stamped t_n and steps the plant with it. `inputs` keeps, per sample, exactly what
+    the controller received (after the message round trip) for reference laws."""
+
+    def __init__(self, spinner, inbox, h_s=0.05, noise=True, seed=3, window=10):
+        from diagnostic_msgs.msg import DiagnosticStatus
+        from geometry_msgs.msg import WrenchStamped
+        from nav_msgs.msg import Odometry
+        from rclpy.node import Node
+        from trajectory_msgs.msg import MultiDOFJointTrajectory
+
+        from rov_adaptive_control.reference import make_path
+        from rov_adaptive_control.ros_params import RECORD_QOS, STREAM_QOS
+        from rov_adaptive_control.simulation import Scenario, plant_params
+        from rov_plant_sim.plant import PlantSimulator
+
+        self.h_s, self.window, self.inbox = h_s, window, inbox
+        scenario = Scenario(h_s=h_s, noise=noise, seed=seed)
+        self.path = make_path(scenario.path)
+        self.plant = PlantSimulator(plant_params(scenario, self.path), h_s,
+                                    self.path.sample(0.0).eta_r, seed=seed)
+        self.node = spinner.add(Node("controller_driver", context=spinner.context))
+        self.odom_pub = self.node.create_publisher(Odometry, "/rov/odometry", STREAM_QOS)
+        self.window_pub = self.node.create_publisher(MultiDOFJointTrajectory,
+                                                     "/rov/reference/window", RECORD_QOS)
+        self.node.create_subscription(WrenchStamped, "/rov/wrench", inbox.callback("wrench"),
+                                      RECORD_QOS)
+        self.node.create_subscription(DiagnosticStatus, "/rov/controller/state",
+                                      inbox.callback("state"), RECORD_QOS)
+        self.inputs = []
+
+    def wait_matched(self):
+        self.inbox.wait(lambda _: self.odom_pub.get_subscription_count() >= 1
+                        and self.window_pub.get_subscription_count() >= 1
+                        and self.node.count_publishers("/rov/wrench") >= 1,
+                        what="controller matched")
+
+    def publish_window(self, n):
+        from rov_adaptive_control import ros_conversions as rc
+
+        samples = [self.path.sample((n + k) * self.h_s) for k in range(self.window)]
+        msg = rc.references_to_window(rc.sample_stamp(n, self.h_s), samples, self.h_s, n)
+        self.window_pub.publish(msg)
+        return rc.window_to_references(msg, self.h_s)
+
+    def odometry_msg(self):
+        from rov_adaptive_control import ros_conversions as rc
+
+        eta_m, nu_m = self.plant.measure()
+        return rc.state_to_odometry(rc.sample_stamp(self.plant.n, self.h_s), eta_m, nu_m)
+
+    def step(self):
+        """One sample: returns (tau (6,), state values dict) answered by the controller."""
+        from rov_adaptive_control import ros_conversions as rc
+
+        n = self.plant.n
+        refs = self.publish_window(n)
+        msg = self.odometry_msg()
+        self.inputs.append((n * self.h_s, *rc.odometry_to_state(msg), refs[n], refs[n + 1]))
+        self.odom_pub.publish(msg)
+        tau = self.wait_wrench(n)
+        self.inbox.wait(lambda ib: any(rc.status_values(s)["sample"] == str(n)
+                                       for s in ib.get("state")), what=f"state {n}")
+        state = [rc.status_values(s) for s in self.inbox.get("state")
+                 if rc.status_values(s)["sample"] == str(n)][-1]
+        self.plant.step(tau)
+        return tau, state
+
+    def wait_wrench(self, n):
+        from rov_adaptive_control import ros_conversions as rc
+
+        def answered(ib):
+            return any(rc.sample_index(w.header.stamp, self.h_s) == n for w in ib.get("wrench"))
+
+        self.inbox.wait(answered, what=f"wrench {n}")
+        return [rc.wrench_to_tau(w) for w in self.inbox.get("wrench")
+                if rc.sample_index(w.header.stamp, self.h_s) == n][-1]
+
+
+@pytest.fixture
+def controller_driver(spinner, inbox):
+    """A running ControllerNode (noise on, seed 3, h = 0.05 s) and its driver."""
+    from rov_adaptive_control.controller_node import ControllerNode
+
+    node = spinner.add(ControllerNode(context=spinner.context))
+    driver = ControllerDriver(spinner, inbox)
+    driver.controller = node
+    driver.wait_matched()
+    return driver
