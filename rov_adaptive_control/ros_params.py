@@ -9,6 +9,7 @@ import rclpy
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 ParameterType)
 from rclpy.executors import ExternalShutdownException
+from rclpy.parameter import Parameter
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy)
 
 # Reliable, volatile, deep enough that real-time mode never blocks on one slow reader.
@@ -52,6 +53,8 @@ def declare(node, name: str, default, description: str, *, read_only: bool = Fal
     if lo is not None and hi is not None:
         if isinstance(default, bool):
             pass
+        elif default in (Parameter.Type.DOUBLE, Parameter.Type.DOUBLE_ARRAY):
+            descriptor.floating_point_range = float_range(lo, hi)
         elif isinstance(default, int):
             descriptor.integer_range = int_range(lo, hi)
         elif isinstance(default, float):

@@ -1,0 +1,232 @@
+"""Each node alone (message types, stamps, frames, parameters with descriptors and ranges)
+and the full loop in one process."""
+import numpy as np
+import pytest
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import WrenchStamped
+from nav_msgs.msg import Odometry, Path
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rosgraph_msgs.msg import Clock
+from trajectory_msgs.msg import MultiDOFJointTrajectory
+
+from conftest import parameter_client, wait_future
+from rov_adaptive_control import ros_conversions as rc
+from rov_adaptive_control.controller_node import ControllerNode
+from rov_adaptive_control.metrics import error_norms, summarize
+from rov_adaptive_control.reference import make_path
+from rov_adaptive_control.reference_node import ReferenceNode
+from rov_adaptive_control.ros_params import CLOCK_QOS, LATCHED_QOS, RECORD_QOS, STREAM_QOS
+from rov_adaptive_control.simulation import ControllerConfig, Scenario, plant_params, simulate
+from rov_plant_sim.parameters import NoiseParams
+from rov_plant_sim.plant import PlantSimulator
+from rov_plant_sim.plant_node import PlantNode
+
+H = 0.05
+
+
+def stamps(msgs):
+    return [rc.sample_index(m.header.stamp, H) for m in msgs]
+
+
+def describe(client, names):
+    return {d.name: d for d in wait_future(client.describe_parameters(names)).descriptors}
+
+
+@pytest.mark.timeout(120)
+def test_plant_node_alone_lockstep_republish_timeout_and_finish(spinner, inbox):
+    overrides = [Parameter("noise", value=True), Parameter("seed", value=3),
+                 Parameter("duration_s", value=0.25), Parameter("start_publishers", value=[""]),
+                 Parameter("republish_period_s", value=0.2),
+                 Parameter("wrench_timeout_s", value=1.5)]
+    node = PlantNode(context=spinner.context, parameter_overrides=overrides)
+    test = Node("plant_test", context=spinner.context)
+    for topic, qos in (("/rov/odometry", STREAM_QOS), ("/rov/odometry/ground_truth", RECORD_QOS)):
+        test.create_subscription(Odometry, topic, inbox.callback(topic), qos)
+    test.create_subscription(Clock, "/clock", inbox.callback("clock"), CLOCK_QOS)
+    test.create_subscription(DiagnosticArray, "/diagnostics", inbox.callback("diag"), 50)
+    wrench_pub = test.create_publisher(WrenchStamped, "/rov/wrench", STREAM_QOS)
+    spinner.add(test)
+    spinner.add(node)
+
+    # sample 0, re-published unchanged while no wrench comes
+    inbox.wait(lambda ib: stamps(ib.get("/rov/odometry")).count(0) >= 2, what="republish")
+    odom = inbox.get("/rov/odometry")
+    assert odom[0].header.frame_id == "world_ned" and odom[0].child_frame_id == "base_link_frd"
+    assert odom[0] == odom[1]
+    sigma = NoiseParams().sigma_eta
+    assert np.allclose(np.diag(np.reshape(odom[0].pose.covariance, (6, 6))), np.square(sigma))
+    truth0 = inbox.get("/rov/odometry/ground_truth")[0]
+    eta0, nu0 = rc.odometry_to_state(truth0)
+    np.testing.assert_allclose(eta0, make_path("paper_mission").sample(0.0).eta_r, atol=1e-12)
+    assert np.all(nu0 == 0.0)
+    assert rc.stamp_to_ns(inbox.get("clock")[0].clock) == 0
+
+    # the same plant in the core, with the same wrench
+    scenario = Scenario(noise=True, seed=3)
+    core = PlantSimulator(plant_params(scenario, make_path("paper_mission")), H,
+                          make_path("paper_mission").sample(0.0).eta_r, seed=3)
+    eta_m, nu_m = core.measure()
+    np.testing.assert_allclose(rc.odometry_to_state(odom[0])[0], eta_m, atol=1e-12)
+    tau = np.array([10.0, -5.0, 2.0, 0.1, -0.2, 0.3])
+    wrong = rc.tau_to_wrench(rc.sample_stamp(0, H), tau)
+    wrong.header.frame_id = "base_link"          # refused: wrong frame
+    wrench_pub.publish(wrong)
+    wrench_pub.publish(rc.tau_to_wrench(rc.sample_stamp(0, H), tau))
+    inbox.wait(lambda ib: 1 in stamps(ib.get("/rov/odometry/ground_truth")), what="sample 1")
+    core.step(tau)
+    truth1 = [m for m in inbox.get("/rov/odometry/ground_truth") if stamps([m]) == [1]][0]
+    eta1, nu1 = rc.odometry_to_state(truth1)
+    np.testing.assert_allclose(eta1, core.eta, atol=1e-12)
+    np.testing.assert_array_equal(nu1, core.nu)
+    assert H in [rc.stamp_to_seconds(c.clock) for c in inbox.get("clock")]
+
+    # no wrench for sample 1: after wrench_timeout_s the previous wrench is held (counted)
+    inbox.wait(lambda ib: 2 in stamps(ib.get("/rov/odometry")), what="timeout advance")
+    for n in range(2, 5):
+        inbox.wait(lambda ib: n in stamps(ib.get("/rov/odometry")), what=f"sample {n}")
+        wrench_pub.publish(rc.tau_to_wrench(rc.sample_stamp(n, H), tau))
+
+    def final(ib):
+        return [rc.status_values(s) for m in ib.get("diag") for s in m.status
+                if s.name == "plant_sim" and rc.status_values(s)["finished"] == "True"]
+
+    inbox.wait(lambda ib: final(ib), what="final diagnostic")
+    values = final(inbox)[-1]
+    assert values["sample"] == "5" and values["steps"] == "5"
+    assert int(values["wrench_timeouts"]) == 1 and int(values["republished"]) >= 1
+    assert int(values["invalid_wrenches"]) == 1
+
+    client = parameter_client(spinner, "plant_sim")
+    d = describe(client, ["h_s", "mode", "substeps", "wrench_timeout_s"])
+    assert d["h_s"].read_only and d["h_s"].floating_point_range[0].from_value > 0.0
+    assert " s" in d["h_s"].description
+    assert d["mode"].read_only and "lockstep" in d["mode"].additional_constraints
+    assert d["substeps"].integer_range[0].from_value == 1
+    assert not d["wrench_timeout_s"].read_only
+    result = wait_future(client.set_parameters([Parameter("wrench_timeout_s", value=-1.0)]))
+    assert not result.results[0].successful
+
+
+@pytest.mark.timeout(120)
+def test_reference_node_follows_clock_and_serves_window_reference_and_path(spinner, inbox):
+    node = ReferenceNode(context=spinner.context,
+                         parameter_overrides=[Parameter("use_sim_time", value=True)])
+    test = Node("reference_test", context=spinner.context)
+    test.create_subscription(MultiDOFJointTrajectory, "/rov/reference/window",
+                             inbox.callback("window"), RECORD_QOS)
+    test.create_subscription(Odometry, "/rov/reference", inbox.callback("ref"), RECORD_QOS)
+    clock_pub = test.create_publisher(Clock, "/clock", CLOCK_QOS)
+    spinner.add(test)
+    spinner.add(node)
+    inbox.wait(lambda _: clock_pub.get_subscription_count() >= 1, what="clock subscriber")
+    clock_pub.publish(Clock(clock=rc.seconds_to_stamp(0.123)))   # off the grid: ignored
+    clock_pub.publish(Clock(clock=rc.sample_stamp(3, H)))
+    inbox.wait(lambda ib: ib.get("window") and ib.get("ref"), what="window")
+    window = inbox.get("window")[0]
+    assert rc.sample_index(window.header.stamp, H) == 3 and len(inbox.get("window")) == 1
+    assert window.header.frame_id == "world_ned" and len(window.points) == 10
+    path = make_path("paper_mission")
+    refs = rc.window_to_references(window, H)
+    assert sorted(refs) == list(range(3, 13))
+    for n, sample in refs.items():
+        expected = path.sample(n * H)
+        np.testing.assert_array_equal(sample.eta_r[:3], expected.eta_r[:3])
+        np.testing.assert_array_equal(sample.eta_r_dot, expected.eta_r_dot)
+        np.testing.assert_allclose(sample.eta_r[3:], expected.eta_r[3:], atol=1e-12)
+    ref = inbox.get("ref")[0]
+    assert ref.child_frame_id == "base_link_frd"
+    np.testing.assert_allclose(rc.odometry_to_state(ref)[1], path.sample(3 * H).v_r,
+                               atol=1e-12)
+    # the path is transient-local: a late subscriber gets it
+    test.create_subscription(Path, "/rov/reference/path", inbox.callback("path"), LATCHED_QOS)
+    inbox.wait(lambda ib: ib.get("path"), what="path")
+    assert inbox.get("path")[0].header.frame_id == "world_ned"
+    assert len(inbox.get("path")[0].poses) > 100
+
+    client = parameter_client(spinner, "reference_path")
+    d = describe(client, ["window_samples", "h_s", "path"])
+    assert d["window_samples"].read_only and d["window_samples"].integer_range[0].from_value == 2
+    assert d["h_s"].read_only
+
+
+@pytest.mark.timeout(60)
+def test_reference_node_wall_timer_mode(spinner, inbox):
+    node = ReferenceNode(context=spinner.context,
+                         parameter_overrides=[Parameter("window_samples", value=3)])
+    test = Node("reference_wall_test", context=spinner.context)
+    test.create_subscription(MultiDOFJointTrajectory, "/rov/reference/window",
+                             inbox.callback("window"), RECORD_QOS)
+    spinner.add(test)
+    spinner.add(node)
+    inbox.wait(lambda ib: len(ib.get("window")) >= 5, what="5 windows")
+    n = stamps(inbox.get("window"))
+    assert n[:5] == list(range(n[0], n[0] + 5))
+
+
+@pytest.mark.timeout(120)
+def test_controller_node_alone(spinner, inbox, controller_driver):
+    driver = controller_driver
+    law = ControllerConfig("DAC").build(H)
+    for _ in range(3):
+        tau, state = driver.step()
+        np.testing.assert_array_equal(tau, law.step(*driver.inputs[-1]))
+    wrench = inbox.get("wrench")[-1]
+    assert wrench.header.frame_id == "base_link_frd" and stamps([wrench]) == [2]
+    for key in ("sample", "t_s", "design", "tau2_branch", "Q", "delta_Q_pred", "adapted",
+                "eta_err[psi]", "nu_err[r]", "tau[N]", "U_norm[1]", "U_norm[15]", "K_v[r]"):
+        assert key in state, key
+    np.testing.assert_array_equal(rc.status_vector(state, "eta_err", 6), law.last.eta_err)
+    assert state["tau2_branch"] == law.last.tau2_branch and float(state["Q"]) == law.last.Q
+
+    # a repeated odometry is answered with the same wrench, the law is not stepped again
+    n_state = len(inbox.get("state"))
+    msg = driver.odometry_msg()          # sample 3, odometry before its reference
+    driver.odom_pub.publish(msg)
+    refs = driver.publish_window(3)
+    tau3 = driver.wait_wrench(3)
+    np.testing.assert_array_equal(
+        tau3, law.step(3 * H, *rc.odometry_to_state(msg), refs[3], refs[4]))
+    driver.odom_pub.publish(msg)
+    inbox.wait(lambda ib: len([w for w in ib.get("wrench") if stamps([w]) == [3]]) >= 2,
+               what="repeat answered")
+    assert len(inbox.get("state")) == n_state + 1
+
+    client = parameter_client(spinner, "adaptive_controller")
+    d = describe(client, ["K_p", "K_v", "M_lower", "gamma", "tau_max", "h_s", "design",
+                          "odometry_topic", "reference_timeout_s"])
+    assert "1/s" in d["K_p"].description and "N s/m" in d["K_v"].description
+    assert d["K_p"].floating_point_range[0].from_value == 0.0
+    assert d["tau_max"].floating_point_range[0].to_value >= 1e4
+    assert "N m" in d["tau_max"].description
+    assert d["h_s"].read_only and d["odometry_topic"].read_only and not d["K_p"].read_only
+    assert d["reference_timeout_s"].floating_point_range
+
+
+@pytest.mark.timeout(180)
+def test_full_loop_tracks_the_paper_mission(spinner, inbox):
+    duration = 20.0
+    spinner.add(ReferenceNode(context=spinner.context,
+                              parameter_overrides=[Parameter("use_sim_time", value=True)]))
+    spinner.add(ControllerNode(context=spinner.context))
+    test = Node("loop_test", context=spinner.context)
+    test.create_subscription(Odometry, "/rov/odometry/ground_truth", inbox.callback("truth"),
+                             RECORD_QOS)
+    test.create_subscription(DiagnosticArray, "/diagnostics", inbox.callback("diag"), 50)
+    spinner.add(test)
+    spinner.add(PlantNode(context=spinner.context, parameter_overrides=[
+        Parameter("duration_s", value=duration),
+        Parameter("min_ground_truth_subscribers", value=1)]))
+    steps = int(round(duration / H))
+    inbox.wait(lambda ib: len(ib.get("truth")) >= steps, timeout=150, what="20 s of samples")
+    path = make_path("paper_mission")
+    truth = sorted(inbox.get("truth"), key=lambda m: stamps([m])[0])[:steps]
+    assert stamps(truth) == list(range(steps))
+    eta_err = np.array([rc.pose_to_eta(m.pose.pose) - path.sample(n * H).eta_r
+                        for n, m in enumerate(truth)])
+    eta_err[:, 3:] = (eta_err[:, 3:] + np.pi) % (2 * np.pi) - np.pi
+    zeros = np.zeros_like(eta_err)
+    summary = summarize(np.arange(steps) * H, error_norms(eta_err, zeros, zeros), 1e9)
+    reference = simulate(Scenario(duration_s=duration), ControllerConfig().build(H)).metrics
+    assert summary["max_pos_m"] < 0.05 and summary["max_att_rad"] < 0.05
+    assert summary["rms_pos_m"] == pytest.approx(reference["rms_pos_m"], rel=1e-6)
