@@ -259,6 +259,8 @@ def _make_monitor_class():
             self.ss_start_s = steady_state_start_s(self.scenario, make_path(args.path))
             self.truth, self.refs, self.wrench, self.state = {}, {}, {}, {}
             self.final = None
+            self.final_wall_s = None
+            self.last_state = None
             self.diverged_at = None
             self.rows = {k: [] for k in ("eta_err", "nu_err", "nu_vr")}
             self.branches = []
@@ -298,15 +300,25 @@ def _make_monitor_class():
             for st in msg.status:
                 if st.name == "plant_sim":
                     values = rc.status_values(st)
-                    if values.get("finished") == "True":
+                    if values.get("finished") == "True" and self.final is None:
                         self.final = values
+                        self.final_wall_s = time.monotonic()
+                        self._process()
 
         def _process(self):
-            while self.diverged_at is None and self.k in self.truth and self.k in self.state \
+            while self.diverged_at is None and self.k in self.truth \
                     and self.k in self.refs and self.k + 1 in self.refs:
                 k = self.k
                 eta, nu = self.truth[k]
-                values = self.state[k]
+                values = self.state.get(k)
+                if values is None:
+                    # real-time mode can leave a sample unanswered: go on once later samples
+                    # (or the end) show that it will not come, with the gains last seen
+                    if self.last_state is None or not (self.final is not None or (
+                            self.state and max(self.state) > k + 20)):
+                        break
+                    values = dict(self.last_state, tau2_branch="unanswered")
+                self.last_state = values
                 K_p = np.diag(rc.status_vector(values, "K_p", 6))
                 err = tracking_errors(eta, nu, self.refs[k], self.refs[k + 1], K_p, self.h_s)
                 tau = rc.status_vector(values, "tau", 6)
@@ -328,8 +340,12 @@ def _make_monitor_class():
         def complete(self) -> bool:
             if self.diverged_at is not None:
                 return True
-            return self.final is not None and self.k >= int(self.final["steps"]) \
-                and len(self.wrench) >= int(self.final["steps"])
+            if self.final is None or self.k < int(self.final["steps"]):
+                return False
+            # every wrench recorded, or (a real-time run with unanswered samples) 5 s after
+            # the end for stragglers
+            return len(self.wrench) >= int(self.final["steps"]) \
+                or time.monotonic() - self.final_wall_s > 5.0
 
         def sim_time_s(self) -> float:
             return self.k * self.h_s

@@ -19,8 +19,9 @@ Lock-step protocol (mode = lockstep):
     `wrench_timeouts` and warns. Wrenches stamped other than t_n are ignored and counted.
   * end: after duration_s (round(duration_s / h) samples, as Scenario.steps) it stops stepping
     and publishes a final diagnostic with finished = true; it keeps spinning until shut down.
-Real-time (mode = realtime): a wall timer at 1/h steps the plant with the latest received
-wrench held (ZOH) and counts `late_wrenches` (the latest wrench was not stamped t_n).
+Real-time (mode = realtime): the same start condition; then a wall timer at 1/h steps the
+plant with the latest received wrench held (ZOH) and counts `late_wrenches` (the latest
+wrench was not stamped t_n). /clock is published in both modes (mission time).
 """
 import numpy as np
 import rclpy
@@ -118,9 +119,9 @@ class PlantNode(Node):
              ""),
             ("republish_period_s", 1.0, "lockstep: re-publish sample n this often (wall s) "
              "while its wrench is missing", {}, 1e-3, 3600.0, ""),
-            ("min_ground_truth_subscribers", 0, "lockstep: wait for this many ground-truth "
+            ("min_ground_truth_subscribers", 0, "wait for this many ground-truth "
              "readers before sample 0", ro, 0, 100, ""),
-            ("start_publishers", ["/rov/reference/window"], "lockstep: topics that must have "
+            ("start_publishers", ["/rov/reference/window"], "topics that must have "
              "a publisher before sample 0", ro, None, None, ""),
             ("publish_clock", True, "publish /clock (mission time t_n); required in lockstep",
              ro, None, None, ""),
@@ -152,8 +153,7 @@ class PlantNode(Node):
             missing.append("odometry subscriber (controller)")
         if self.wrench_sub.get_publisher_count() < 1:
             missing.append("wrench publisher (controller)")
-        if self.clock_pub is not None and self.mode == "lockstep" \
-                and self.clock_pub.get_subscription_count() < 1:
+        if self.clock_pub is not None and self.clock_pub.get_subscription_count() < 1:
             missing.append("/clock subscriber (reference)")
         for topic in self.get_parameter("start_publishers").value:
             if topic and self.count_publishers(topic) < 1:
@@ -224,7 +224,7 @@ class PlantNode(Node):
                 self._publish_diagnostics(final=True)   # repeated for late readers
             return
         if not self.started:
-            ready, missing = self._peers_ready() if self.mode == "lockstep" else (True, [])
+            ready, missing = self._peers_ready()
             if not ready:
                 if now - self._last_wait_log_s > 5.0:
                     self._last_wait_log_s = now
