@@ -1,0 +1,118 @@
+"""Figures of the experiments (matplotlib, PNG): stability maps, h sweep, distributions."""
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")  # files only
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from rov_adaptive_control.experiments.sweep import ADAPTIVE_DESIGNS, bounded_map  # noqa: E402
+
+
+def stability_maps(path: Path, summary: list, h_s: float, noise: str, kp_multiples,
+                   kv_multiples) -> Path:
+    """DAC and DAAC side by side: bounded fraction over K_p = a/h (x) and K_v = b M_lower/h
+    (y), with the (42)-(43) boundary a = 2, b = 2 dashed."""
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4.4), sharey=True)
+    for ax, design in zip(axes, ADAPTIVE_DESIGNS):
+        values = bounded_map(summary, design, h_s, noise, kp_multiples, kv_multiples)
+        image = ax.imshow(values, origin="lower", cmap="RdYlGn", vmin=0.0, vmax=1.0,
+                          aspect="auto")
+        ax.set_xticks(range(len(kp_multiples)), [f"{a:g}" for a in kp_multiples])
+        ax.set_yticks(range(len(kv_multiples)), [f"{b:g}" for b in kv_multiples])
+        for (i, j), v in np.ndenumerate(values):
+            ax.text(j, i, "" if np.isnan(v) else f"{v:.2g}", ha="center", va="center",
+                    fontsize=8)
+        # Cell index where the multiple crosses 2, for the (42)-(43) boundary.
+        for axis_values, draw in ((kp_multiples, ax.axvline), (kv_multiples, ax.axhline)):
+            below = sum(1 for m in axis_values if m < 2.0)
+            if 0 < below < len(axis_values):
+                draw(below - 0.5, color="k", linestyle="--", linewidth=1.2)
+        ax.set_title(f"{design}: bounded fraction")
+        ax.set_xlabel("K_p h (multiple of I/h)")
+    axes[0].set_ylabel("K_v h (multiple of M_lower/h)")
+    fig.colorbar(image, ax=axes, shrink=0.85)
+    fig.suptitle(f"Stability regions, h = {h_s:g} s, noise {noise} (dashed: (42)-(43))")
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
+
+
+def h_sweep_figure(path: Path, summary: list) -> Path:
+    """RMS position error vs h per design and gain choice; bounded fraction below."""
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(8, 7), sharex=True)
+    for (choice, design, noise) in dict.fromkeys((s["choice"], s["design"], s["noise"])
+                                                 for s in summary):
+        cells = [s for s in summary
+                 if (s["choice"], s["design"], s["noise"]) == (choice, design, noise)]
+        h = [s["h_s"] for s in cells]
+        label = f"{design} {choice} noise {noise}"
+        style = "-" if design == "DAC" else "--"
+        top.plot(h, [s["rms_pos_m"] for s in cells], style, marker="o", label=label)
+        bottom.plot(h, [s["bounded_fraction"] for s in cells], style, marker="o", label=label)
+    top.set_yscale("log")
+    top.set_ylabel("RMS position error [m]\n(bounded runs)")
+    bottom.set_ylabel("bounded fraction")
+    bottom.set_xlabel("h [s]")
+    for ax in (top, bottom):
+        ax.grid(True, linewidth=0.3)
+    top.legend(fontsize=7, ncol=2)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
+
+
+def distribution_figure(path: Path, rows: list, key: str = "rms_pos_m") -> Path:
+    """Histogram and box plot of key over the bounded runs of each label."""
+    labels = list(dict.fromkeys(r["label"] for r in rows))
+    data = [np.array([r[key] for r in rows if r["label"] == label and r["bounded"]],
+                     dtype=float) for label in labels]
+    fig, (hist, box) = plt.subplots(1, 2, figsize=(10, 4))
+    for label, values in zip(labels, data):
+        if values.size:
+            hist.hist(values, bins=15, alpha=0.6, label=label)
+    hist.set_xlabel(key)
+    hist.set_ylabel("runs")
+    hist.legend(fontsize=8)
+    box.boxplot([d if d.size else np.array([np.nan]) for d in data])
+    box.set_xticks(range(1, len(labels) + 1), labels)
+    box.set_ylabel(key)
+    for ax in (hist, box):
+        ax.grid(True, linewidth=0.3)
+    fig.suptitle(f"Distribution over seeds of {key} (bounded runs)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
+
+
+def study_figure(path: Path, summary: list, study: str) -> Path:
+    """Bar chart of the RMS position error per value and design of one study."""
+    cells = [s for s in summary if s["study"] == study]
+    values = list(dict.fromkeys(s["value"] for s in cells))
+    designs = list(dict.fromkeys(s["design"] for s in cells))
+    width = 0.8 / len(designs)
+    fig, ax = plt.subplots(figsize=(8, 3.8))
+    for k, design in enumerate(designs):
+        by_value = {s["value"]: s for s in cells if s["design"] == design}
+        x = [i + k * width for i, v in enumerate(values) if v in by_value]
+        y = [by_value[v]["rms_pos_m"] for v in values if v in by_value]
+        ax.bar(x, y, width, label=design)  # NaN (no bounded run): no bar
+        for xi, v in zip(x, [v for v in values if v in by_value]):
+            if by_value[v]["bounded_fraction"] < 1.0:
+                # At the axes' foot: a log axis has no y = 0 for the bar's base.
+                ax.text(xi, 0.02, f"{by_value[v]['bounded_fraction']:.2g} bnd", rotation=90,
+                        fontsize=7, va="bottom", ha="center",
+                        transform=ax.get_xaxis_transform())
+    ax.set_xticks([i + 0.4 - width / 2 for i in range(len(values))], values)
+    ax.set_yscale("log")
+    ax.set_ylabel("RMS position error [m]\n(bounded runs)")
+    ax.set_title(f"Study: {study}")
+    ax.legend(fontsize=8)
+    ax.grid(True, linewidth=0.3, axis="y")
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
