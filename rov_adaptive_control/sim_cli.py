@@ -5,6 +5,7 @@ from pathlib import Path
 
 import numpy as np
 
+from rov_adaptive_control.experiments.cli import add_experiment_commands
 from rov_adaptive_control.gains import TAU2_RULES
 from rov_adaptive_control.laws import DESIGNS
 from rov_adaptive_control.plots import path_error_figures, run_arrays
@@ -158,6 +159,7 @@ def build_parser() -> argparse.ArgumentParser:
     compare = commands.add_parser("compare", help="DAC and DAAC on the same scenario and seed")
     _add_scenario_arguments(compare)
     compare.set_defaults(handler=command_compare)
+    add_experiment_commands(commands)
     return parser
 
 
