@@ -5,7 +5,8 @@ Subscribes /rov/odometry (measured state) and /rov/reference/window; publishes /
 and /diagnostics.
 
 Sample rule (deterministic whatever the arrival order): odometry n is answered as soon as the
-controller holds odometry n AND the reference at t_n and t_(n+1) (from any window received).
+controller holds odometry n AND the reference at t_n and t_(n+1) (from any window received);
+waiting samples are answered in order of n.
 A repeat of odometry n (the plant re-publishes while it waits) is answered with the same,
 cached wrench; the law is stepped exactly once per sample. Odometry older than the last
 answered sample is ignored. Stamps must lie on the grid n h (h_s, read-only), else the message
@@ -49,6 +50,8 @@ from rov_plant_sim.parameters import PAPER_M_LOWER
 WINDOW_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                         reliability=ReliabilityPolicy.RELIABLE,
                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+# Odometry samples kept while they wait for their reference (oldest dropped, counted stale).
+MAX_PENDING = 100
 LIVE_PARAMETERS = ("design", "K_p", "K_v", "M_lower", "gamma", "tau2_rule", "tau_max")
 GAIN_MAX = 1e9
 DEFAULT_TAU_MAX = [1e4] * 6
@@ -79,7 +82,7 @@ class ControllerNode(Node):
         self.add_on_set_parameters_callback(self._on_set_parameters)
 
         self._refs = {}                 # n -> ReferenceSample
-        self._odom = None               # (n, eta_m, nu_m) waiting for references
+        self._odom = {}                 # n -> (eta_m, nu_m) waiting for references
         self._odom_wall_s = None
         self._last_answer = None        # (n, WrenchStamped)
         self._last_input_wall_s = None
@@ -229,17 +232,25 @@ class ControllerNode(Node):
             else:
                 self.counters["stale"] += 1
             return
-        self._odom = (n, eta_m, nu_m)
-        self._odom_wall_s = self._wall_s()
+        if not self._odom:
+            self._odom_wall_s = self._wall_s()
+        self._odom[n] = (eta_m, nu_m)
+        while len(self._odom) > MAX_PENDING:
+            del self._odom[min(self._odom)]
+            self.counters["stale"] += 1
         self._try_step()
 
     def _try_step(self) -> None:
-        if self._odom is None:
-            return
-        n, eta_m, nu_m = self._odom
-        if n not in self._refs or n + 1 not in self._refs:
-            return
-        self._odom = None
+        """Answer the waiting odometry samples in order, each once its references are here."""
+        while self._odom:
+            n = min(self._odom)
+            if n not in self._refs or n + 1 not in self._refs:
+                return
+            eta_m, nu_m = self._odom.pop(n)
+            self._odom_wall_s = self._wall_s()
+            self._step(n, eta_m, nu_m)
+
+    def _step(self, n: int, eta_m, nu_m) -> None:
         self._apply_pending()
         try:
             tau = self.law.step(n * self.h_s, eta_m, nu_m, self._refs[n], self._refs[n + 1])
@@ -288,10 +299,10 @@ class ControllerNode(Node):
                 now - self._last_input_wall_s > self.get_parameter("odometry_timeout_s").value:
             level = DiagnosticStatus.WARN
             notes.append("no recent odometry")
-        if self._odom is not None and \
+        if self._odom and \
                 now - self._odom_wall_s > self.get_parameter("reference_timeout_s").value:
             level = DiagnosticStatus.WARN
-            notes.append(f"odometry {self._odom[0]} waits for the reference at t_n, t_(n+1)")
+            notes.append(f"odometry {min(self._odom)} waits for the reference at t_n, t_(n+1)")
             self.get_logger().warn(notes[-1], throttle_duration_sec=5.0)
         if self.counters["law_errors"]:
             level = DiagnosticStatus.ERROR

@@ -314,10 +314,12 @@ def _make_monitor_class():
                 if values is None:
                     # real-time mode can leave a sample unanswered: go on once later samples
                     # (or the end) show that it will not come, with the gains last seen
-                    if self.last_state is None or not (self.final is not None or (
-                            self.state and max(self.state) > k + 20)):
+                    gains_from = self.last_state or (self.state[min(self.state)]
+                                                     if self.state else None)
+                    if gains_from is None or not (self.final is not None or (
+                            bool(self.state) and max(self.state) > k + 20)):
                         break
-                    values = dict(self.last_state, tau2_branch="unanswered")
+                    values = dict(gains_from, tau2_branch="unanswered")
                 self.last_state = values
                 K_p = np.diag(rc.status_vector(values, "K_p", 6))
                 err = tracking_errors(eta, nu, self.refs[k], self.refs[k + 1], K_p, self.h_s)
