@@ -24,7 +24,6 @@ set is applied at the start of the next sample: gains via law.set_gains (estimat
 a change of `design` switches to a new law of that design with fresh initial estimates
 (U_i = 0, DAAC U_16 = M_lower) and no history, logged and counted in the diagnostics.
 """
-import math
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus

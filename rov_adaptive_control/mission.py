@@ -2,7 +2,7 @@
 
 Starts plant_sim, reference_path and adaptive_controller as separate processes (each in its own
 process group) with the config files and the command-line overrides, runs a monitor node that
-records the ground truth, the reference, the wrench and the controller state, prints progress,
+records the ground truth, the reference (/rov/reference), the wrench and the controller state, prints progress,
 and at the end writes DIR/metrics.json (the keys of simulate(...).metrics, computed with
 rov_adaptive_control.metrics) and DIR/wrench.csv (n, t_s, tau X..N as published). DIR/pids.json names the
 processes, DIR/<node>.log holds each node's output.
@@ -236,7 +236,6 @@ def _make_monitor_class():
     from nav_msgs.msg import Odometry
     from rclpy.node import Node
     from rclpy.qos import QoSProfile
-    from trajectory_msgs.msg import MultiDOFJointTrajectory
 
     from rov_adaptive_control import ros_conversions as rc
     from rov_adaptive_control.metrics import error_norms, is_bounded, summarize
@@ -269,8 +268,7 @@ def _make_monitor_class():
             self.wall_first = None
             qos = QoSProfile(depth=RECORD_QOS.depth, reliability=RECORD_QOS.reliability,
                              durability=RECORD_QOS.durability, history=RECORD_QOS.history)
-            self.create_subscription(MultiDOFJointTrajectory, "/rov/reference/window",
-                                     self._on_window, qos)
+            self.create_subscription(Odometry, "/rov/reference", self._on_reference, qos)
             self.create_subscription(WrenchStamped, "/rov/wrench", self._on_wrench, qos)
             self.create_subscription(DiagnosticStatus, "/rov/controller/state", self._on_state,
                                      qos)
@@ -284,8 +282,9 @@ def _make_monitor_class():
             self.truth[n] = rc.odometry_to_state(msg)
             self._process()
 
-        def _on_window(self, msg):
-            self.refs.update(rc.window_to_references(msg, self.h_s))
+        def _on_reference(self, msg):
+            n, sample = rc.odometry_to_reference(msg, self.h_s)
+            self.refs[n] = sample
             self._process()
 
         def _on_wrench(self, msg):
@@ -306,23 +305,26 @@ def _make_monitor_class():
                         self._process()
 
         def _process(self):
-            while self.diverged_at is None and self.k in self.truth \
-                    and self.k in self.refs and self.k + 1 in self.refs:
+            while self.diverged_at is None and self.k in self.truth and self.k in self.refs:
                 k = self.k
                 eta, nu = self.truth[k]
                 values = self.state.get(k)
                 if values is None:
-                    # real-time mode can leave a sample unanswered: go on once later samples
-                    # (or the end) show that it will not come, with the gains last seen
+                    # A sample can stay unanswered (real-time mode, or a lock-step timeout): go
+                    # on, with the gains last seen, once later samples (real-time) or 5 s after
+                    # the end show that it will not come.
                     gains_from = self.last_state or (self.state[min(self.state)]
                                                      if self.state else None)
-                    if gains_from is None or not (self.final is not None or (
-                            bool(self.state) and max(self.state) > k + 20)):
+                    late = (self.args.mode == "realtime" and bool(self.state)
+                            and max(self.state) > k + 20) or (
+                        self.final is not None and time.monotonic() - self.final_wall_s > 5.0)
+                    if gains_from is None or not late:
                         break
                     values = dict(gains_from, tau2_branch="unanswered")
                 self.last_state = values
                 K_p = np.diag(rc.status_vector(values, "K_p", 6))
-                err = tracking_errors(eta, nu, self.refs[k], self.refs[k + 1], K_p, self.h_s)
+                # only the errors at t_n are used (not the prediction to t_(n+1))
+                err = tracking_errors(eta, nu, self.refs[k], self.refs[k], K_p, self.h_s)
                 tau = rc.status_vector(values, "tau", 6)
                 if not (is_bounded(err.eta_err, err.nu_err) and np.all(np.isfinite(tau))):
                     self.diverged_at = k * self.h_s
@@ -342,7 +344,10 @@ def _make_monitor_class():
         def complete(self) -> bool:
             if self.diverged_at is not None:
                 return True
-            if self.final is None or self.k < int(self.final["steps"]):
+            if self.final is None:
+                return False
+            self._process()   # a missing sample may be given up now
+            if self.k < int(self.final["steps"]):
                 return False
             # every wrench recorded, or (a real-time run with unanswered samples) 5 s after
             # the end for stragglers

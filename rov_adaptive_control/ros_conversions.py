@@ -173,6 +173,15 @@ def reference_to_odometry(stamp: Time, sample: ReferenceSample) -> Odometry:
     return state_to_odometry(stamp, sample.eta_r, sample.v_r)
 
 
+def odometry_to_reference(msg: Odometry, h_s: float) -> tuple:
+    """(n, ReferenceSample) of a /rov/reference message; eta_r_dot = J(eta_r) v_r."""
+    from rov_adaptive_control.kinematics import J
+
+    n = sample_index(msg.header.stamp, h_s)
+    eta_r, v_r = odometry_to_state(msg)
+    return n, ReferenceSample(n * h_s, eta_r, J(eta_r) @ v_r, v_r)
+
+
 def references_to_window(stamp: Time, samples, h_s: float, t0_index: int) -> MultiDOFJointTrajectory:
     """/rov/reference/window: one joint (the vehicle); point k is sample t0_index + k.
 

@@ -6,8 +6,7 @@ a FloatingPointRange / IntegerRange where one applies, read_only for structure.
 import math
 
 import rclpy
-from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
-                                ParameterType)
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.executors import ExternalShutdownException
 from rclpy.parameter import Parameter
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy)
@@ -44,9 +43,8 @@ def declare(node, name: str, default, description: str, *, read_only: bool = Fal
             lo=None, hi=None, constraints: str = "", dynamic_typing: bool = False):
     """Declare one parameter with its descriptor; ranges from lo/hi by the default's type.
 
-    A range on an array parameter is checked by rclpy element-wise for double/integer arrays
-    only through our own callback, so the range is stated in the descriptor and checked again
-    by the node's validation."""
+    rclpy enforces a range on scalar parameters only; on double arrays the range is stated in
+    the descriptor (element-wise) and enforced by the node's own validation."""
     descriptor = ParameterDescriptor(description=description, read_only=read_only,
                                      additional_constraints=constraints,
                                      dynamic_typing=dynamic_typing)
@@ -93,6 +91,3 @@ def run_node(node_class, args=None) -> None:
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
-
-
-PARAMETER_TYPES = ParameterType

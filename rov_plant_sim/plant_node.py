@@ -24,7 +24,6 @@ plant with the latest received wrench held (ZOH) and counts `late_wrenches` (the
 wrench was not stamped t_n). /clock is published in both modes (mission time).
 """
 import numpy as np
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
