@@ -1,4 +1,5 @@
-# Two entry points for a fresh machine: `make demo` (the main job) and `make test`.
+# Two entry points for a fresh machine: `make demo` (the paper mission through the three
+# ROS 2 nodes) and `make test`.
 # Both create .venv and install the package with its dependencies on first use.
 PYTHON ?= python3
 VENV := .venv
@@ -18,7 +19,7 @@ $(STAMP): setup.py
 	touch $(STAMP)
 
 demo: $(STAMP)
-	$(VENV)/bin/rov-sim run --out $(OUT)
+	$(VENV)/bin/rov-mission --out $(OUT)
 
 test: $(STAMP)
 	$(PY) -m pytest
