@@ -3,15 +3,31 @@
 Computes exactly what RigidBody.state_derivative computes with matrices (paper eqs.
 (1)-(6), Fossen's C, D and g_F), term by term on the nonzero entries: at this size numpy's
 per-call cost dominates, and the plant evaluates it 40 times per sample. The tests check it
-against the matrix form.
+against the matrix form. `integrate` runs a sample's RK4 substeps either through
+rov_plant_sim.compiled (numba, when available) or through integrators.rk4_step on this
+right-hand side; both give the same numbers.
 """
 import math
 
 import numpy as np
 
 from rov_adaptive_control.kinematics import GIMBAL_LOCK_MARGIN_RAD, GimbalLockError
+from rov_plant_sim import compiled
+from rov_plant_sim.integrators import rk4_step
 
 _MIN_COS_THETA = math.sin(GIMBAL_LOCK_MARGIN_RAD)
+
+
+def gimbal_lock_error(theta: float) -> GimbalLockError:
+    """The refusal of T(phi, theta) at theta (rad), raised by both integration paths."""
+    return GimbalLockError(f"theta = {theta!r} rad is within {GIMBAL_LOCK_MARGIN_RAD} rad "
+                           "of +-pi/2: T(phi, theta) is singular there")
+
+
+def _packed(terms: tuple, n_indices: int) -> tuple:
+    """(indices (n, n_indices) int64, values (n,)) of nonzero terms, for the kernel."""
+    indices = np.array([t[:n_indices] for t in terms], dtype=np.int64).reshape(-1, n_indices)
+    return indices, np.array([t[-1] for t in terms], dtype=float)
 
 
 def _nonzeros(matrix: np.ndarray) -> tuple:
@@ -27,6 +43,29 @@ class FastStateDerivative:
         self.D_q = tuple((k, i, j, v) for k in range(6) for i, j, v in _nonzeros(body.D_q[k]))
         self.B1 = _nonzeros(body.B1)
         self.B2 = _nonzeros(body.B2)
+        # The kernel's arguments, built once per mass configuration.
+        self._kernel_constants = (
+            np.array(self.M), *_packed(self.D_l, 2), *_packed(self.D_q, 3),
+            *_packed(self.B1, 2), *_packed(self.B2, 2))
+
+    def integrate(self, x: np.ndarray, tau: np.ndarray, dt_s: float, substeps: int,
+                  use_compiled: bool = None) -> np.ndarray:
+        """x (12,) after `substeps` RK4 steps of dt_s (s) with tau (6,) held (ZOH).
+
+        use_compiled : the numba kernel or the numpy path; default compiled.ENABLED, read
+        at each call. Raises GimbalLockError like __call__.
+        """
+        if not (compiled.ENABLED if use_compiled is None else use_compiled):
+            tau_values = tau.tolist()
+            for k in range(substeps):
+                x = rk4_step(lambda _t, state: self(state, tau_values), k * dt_s, x, dt_s)
+            return x
+        out = np.empty(12)
+        failed = compiled.rk4_substeps(x, tau, dt_s, substeps, _MIN_COS_THETA,
+                                       *self._kernel_constants, out)
+        if failed >= 0:
+            raise gimbal_lock_error(float(out[4]))
+        return out
 
     def __call__(self, x: np.ndarray, tau) -> np.ndarray:
         _, _, _, phi, theta, psi, u, v, w, p, q, r = x.tolist()
@@ -34,8 +73,7 @@ class FastStateDerivative:
         cth, sth = math.cos(theta), math.sin(theta)
         cpsi, spsi = math.cos(psi), math.sin(psi)
         if not abs(cth) >= _MIN_COS_THETA:
-            raise GimbalLockError(f"theta = {theta!r} rad is within {GIMBAL_LOCK_MARGIN_RAD} rad "
-                                  "of +-pi/2: T(phi, theta) is singular there")
+            raise gimbal_lock_error(theta)
         nu = (u, v, w, p, q, r)
         m = self.M
         # Kinematics, eta_dot = J(eta) nu (Fossen eqs. 2.18, 2.29).

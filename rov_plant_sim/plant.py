@@ -61,6 +61,25 @@ class PlantSimulator:
         tolerance = EVENT_TIME_TOLERANCE * self.h_s
         return sum(1 for event in self._events if t_s >= event.t_s - tolerance)
 
+    def _substep_runs(self, t_n: float, dt: float, substeps: int) -> list:
+        """[(configuration index, number of substeps), ...] over the sample, in order.
+
+        Substep k starts at t_n + k dt and uses the masses in force then. The index is
+        monotonic in t, so equal indices at the first and last starts mean one run: the
+        usual case, checked with two look-ups instead of one per substep.
+        """
+        first = self.configuration_index(t_n)
+        if first == self.configuration_index(t_n + (substeps - 1) * dt):
+            return [(first, substeps)]
+        runs = []
+        for k in range(substeps):
+            index = self.configuration_index(t_n + k * dt)
+            if runs and runs[-1][0] == index:
+                runs[-1] = (index, runs[-1][1] + 1)
+            else:
+                runs.append((index, 1))
+        return runs
+
     def rigid_body(self, t_s: float = None) -> RigidBody:
         """The vehicle's matrices in force at t_s (default: now)."""
         return self._configurations[self.configuration_index(self.t_s if t_s is None else t_s)]
@@ -86,18 +105,14 @@ class PlantSimulator:
         tau = np.asarray(tau, dtype=float)
         if tau.shape != (6,) or not np.all(np.isfinite(tau)):
             raise ValueError(f"tau must be a finite (6,) wrench, got {tau!r}")
-        tau_values = tau.tolist()
         substeps = self.params.substeps
         dt = self.h_s / substeps
         t_n = self.t_s
         x = np.concatenate([self.eta, self.nu])
         before = self._applied_events
-        for k in range(substeps):
-            t_k = t_n + k * dt
-            index = self.configuration_index(t_k)
+        for index, count in self._substep_runs(t_n, dt, substeps):
             self._applied_events = max(self._applied_events, index)
-            derivative = self._derivatives[index]
-            x = rk4_step(lambda _t, state: derivative(state, tau_values), t_k, x, dt)
+            x = self._derivatives[index].integrate(x, tau, dt, count)
         self.eta, self.nu = x[:6], x[6:]
         self.n += 1
         return [event.name for event in self._events[before:self._applied_events]]
