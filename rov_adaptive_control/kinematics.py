@@ -2,11 +2,19 @@
 
 eta = [x, y, z, phi, theta, psi]: position in the earth frame (NED, m) and zyx Euler
 angles (rad). nu = [u, v, w, p, q, r]: body velocity, m/s and rad/s, FRD.
+
+The control step evaluates J and J^-1 several times per sample, so they are built from
+Python floats (math, one trigonometric evaluation per pose) and one array conversion:
+numpy's per-call cost dominates at 3x3 and 6x6.
 """
+import math
+
 import numpy as np
 
 # T(phi, theta) has 1/cos(theta); closer than this to +-pi/2 it is refused, not evaluated.
 GIMBAL_LOCK_MARGIN_RAD = 1e-3
+_MIN_COS_THETA = math.sin(GIMBAL_LOCK_MARGIN_RAD)
+_TWO_PI = 2.0 * math.pi
 
 
 class GimbalLockError(ValueError):
@@ -14,7 +22,7 @@ class GimbalLockError(ValueError):
 
 
 def _check_theta(theta: float) -> None:
-    if not np.isfinite(theta) or abs(np.cos(theta)) < np.sin(GIMBAL_LOCK_MARGIN_RAD):
+    if not math.isfinite(theta) or abs(math.cos(theta)) < _MIN_COS_THETA:
         raise GimbalLockError(
             f"theta = {theta!r} rad is within {GIMBAL_LOCK_MARGIN_RAD} rad of +-pi/2: "
             "the Euler-angle rate matrix T(phi, theta) is singular there")
@@ -25,16 +33,54 @@ def skew(x: np.ndarray) -> np.ndarray:
     return np.array([[0.0, -x[2], x[1]], [x[2], 0.0, -x[0]], [-x[1], x[0], 0.0]])
 
 
-def rotation_zyx(phi: float, theta: float, psi: float) -> np.ndarray:
-    """R_b^n (3, 3): body (FRD) to earth (NED) rotation, Fossen eq. 2.18."""
-    cphi, sphi = np.cos(phi), np.sin(phi)
-    cth, sth = np.cos(theta), np.sin(theta)
-    cpsi, spsi = np.cos(psi), np.sin(psi)
-    return np.array([
+def _trig(phi: float, theta: float, psi: float) -> tuple:
+    """(cos phi, sin phi, cos theta, sin theta, cos psi, sin psi) as Python floats."""
+    try:
+        return (math.cos(phi), math.sin(phi), math.cos(theta), math.sin(theta),
+                math.cos(psi), math.sin(psi))
+    except ValueError:  # an infinite angle: NaN entries, as numpy gives, not an exception
+        return tuple(float(f(a)) for a in (phi, theta, psi) for f in (np.cos, np.sin))
+
+
+def _rotation_rows(c: tuple) -> list:
+    """Rows of R_zyx (Fossen eq. 2.18) from _trig's values."""
+    cphi, sphi, cth, sth, cpsi, spsi = c
+    return [
         [cpsi * cth, -spsi * cphi + cpsi * sth * sphi, spsi * sphi + cpsi * cphi * sth],
         [spsi * cth, cpsi * cphi + sphi * sth * spsi, -cpsi * sphi + sth * spsi * cphi],
         [-sth, cth * sphi, cth * cphi],
-    ])
+    ]
+
+
+def _rate_rows(c: tuple) -> list:
+    """Rows of T(phi, theta) (Fossen eq. 2.29) from _trig's values."""
+    cphi, sphi, cth, sth = c[:4]
+    tth = sth / cth
+    return [[1.0, sphi * tth, cphi * tth], [0.0, cphi, -sphi], [0.0, sphi / cth, cphi / cth]]
+
+
+def _rate_inverse_rows(c: tuple) -> list:
+    """Rows of T^-1(phi, theta) (Fossen eq. 2.30) from _trig's values."""
+    cphi, sphi, cth, sth = c[:4]
+    return [[1.0, 0.0, -sth], [0.0, cphi, cth * sphi], [0.0, -sphi, cth * cphi]]
+
+
+def _block_diagonal(top: list, bottom: list) -> np.ndarray:
+    """diag(top, bottom) (6, 6) from two 3x3 row lists, in one array conversion."""
+    zeros = [0.0, 0.0, 0.0]
+    return np.array([row + zeros for row in top] + [zeros + row for row in bottom])
+
+
+def _pose_trig(eta) -> tuple:
+    """_trig of eta's angles, after the gimbal-lock check on theta."""
+    phi, theta, psi = (float(a) for a in eta[3:6])
+    _check_theta(theta)
+    return _trig(phi, theta, psi)
+
+
+def rotation_zyx(phi: float, theta: float, psi: float) -> np.ndarray:
+    """R_b^n (3, 3): body (FRD) to earth (NED) rotation, Fossen eq. 2.18."""
+    return np.array(_rotation_rows(_trig(float(phi), float(theta), float(psi))))
 
 
 def euler_rate_matrix(phi: float, theta: float) -> np.ndarray:
@@ -42,14 +88,8 @@ def euler_rate_matrix(phi: float, theta: float) -> np.ndarray:
 
     Raises GimbalLockError near theta = +-pi/2.
     """
-    _check_theta(theta)
-    cphi, sphi = np.cos(phi), np.sin(phi)
-    cth, tth = np.cos(theta), np.tan(theta)
-    return np.array([
-        [1.0, sphi * tth, cphi * tth],
-        [0.0, cphi, -sphi],
-        [0.0, sphi / cth, cphi / cth],
-    ])
+    _check_theta(float(theta))
+    return np.array(_rate_rows(_trig(float(phi), float(theta), 0.0)))
 
 
 def euler_rate_matrix_inverse(phi: float, theta: float) -> np.ndarray:
@@ -57,30 +97,29 @@ def euler_rate_matrix_inverse(phi: float, theta: float) -> np.ndarray:
 
     Defined everywhere, but checked like T so that J and J^-1 fail at the same place.
     """
-    _check_theta(theta)
-    cphi, sphi = np.cos(phi), np.sin(phi)
-    cth, sth = np.cos(theta), np.sin(theta)
-    return np.array([
-        [1.0, 0.0, -sth],
-        [0.0, cphi, cth * sphi],
-        [0.0, -sphi, cth * cphi],
-    ])
+    _check_theta(float(theta))
+    return np.array(_rate_inverse_rows(_trig(float(phi), float(theta), 0.0)))
 
 
 def J(eta: np.ndarray) -> np.ndarray:
     """J(eta) (6, 6) = diag(R_zyx, T): eta_dot = J(eta) nu, Fossen eq. 2.40 and paper eq. (2)."""
-    out = np.zeros((6, 6))
-    out[:3, :3] = rotation_zyx(eta[3], eta[4], eta[5])
-    out[3:, 3:] = euler_rate_matrix(eta[3], eta[4])
-    return out
+    c = _pose_trig(eta)
+    return _block_diagonal(_rotation_rows(c), _rate_rows(c))
 
 
 def J_inv(eta: np.ndarray) -> np.ndarray:
     """J(eta)^-1 (6, 6) = diag(R_zyx^T, T^-1), so that nu = J^-1(eta) eta_dot."""
-    out = np.zeros((6, 6))
-    out[:3, :3] = rotation_zyx(eta[3], eta[4], eta[5]).T
-    out[3:, 3:] = euler_rate_matrix_inverse(eta[3], eta[4])
-    return out
+    c = _pose_trig(eta)
+    return _block_diagonal([list(col) for col in zip(*_rotation_rows(c))],
+                           _rate_inverse_rows(c))
+
+
+def J_and_inverse(eta: np.ndarray) -> tuple:
+    """(J(eta), J(eta)^-1) (6, 6) each, from one trigonometric evaluation."""
+    c = _pose_trig(eta)
+    R = _rotation_rows(c)
+    return (_block_diagonal(R, _rate_rows(c)),
+            _block_diagonal([list(col) for col in zip(*R)], _rate_inverse_rows(c)))
 
 
 def wrap_angle(angle):
@@ -89,10 +128,17 @@ def wrap_angle(angle):
     return np.where(wrapped == -np.pi, np.pi, wrapped)
 
 
+def _wrap_scalar(angle: float) -> float:
+    """wrap_angle of one Python float: Python's % on floats is numpy's mod (sign of the
+    divisor), so both give the same numbers."""
+    wrapped = (angle + math.pi) % _TWO_PI - math.pi
+    return math.pi if wrapped == -math.pi else wrapped
+
+
 def pose_error(eta: np.ndarray, eta_r: np.ndarray) -> np.ndarray:
     """eta~ (6,) = eta - eta_r with the three angle errors wrapped to (-pi, pi], paper eq. (19)."""
     err = np.asarray(eta, dtype=float) - np.asarray(eta_r, dtype=float)
-    err[3:] = wrap_angle(err[3:])
+    err[3:] = [_wrap_scalar(a) for a in err[3:].tolist()]
     return err
 
 

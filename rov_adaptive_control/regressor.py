@@ -49,15 +49,17 @@ def block_masks() -> np.ndarray:
 MASKS = block_masks()
 
 
+def _gravity_trig(eta) -> list:
+    """[s(theta), c(theta)s(phi), c(theta)c(phi)], the nonzero half of g1 and of g2."""
+    phi, theta = float(eta[3]), float(eta[4])
+    cth = np.cos(theta)
+    return [np.sin(theta), cth * np.sin(phi), cth * np.cos(phi)]
+
+
 def gravity_regressors(eta: np.ndarray) -> tuple:
     """g1, g2 (6,): [s(theta), c(theta)s(phi), c(theta)c(phi)] in rows 0-2, resp. 3-5, eq. (6)."""
-    sth, cth = np.sin(eta[4]), np.cos(eta[4])
-    trig = np.array([sth, cth * np.sin(eta[3]), cth * np.cos(eta[3])])
-    g1 = np.zeros(6)
-    g2 = np.zeros(6)
-    g1[:3] = trig
-    g2[3:] = trig
-    return g1, g2
+    trig = _gravity_trig(eta)
+    return np.array(trig + [0.0, 0.0, 0.0]), np.array([0.0, 0.0, 0.0] + trig)
 
 
 def regressor_vectors(eta: np.ndarray, nu: np.ndarray) -> np.ndarray:
@@ -65,11 +67,13 @@ def regressor_vectors(eta: np.ndarray, nu: np.ndarray) -> np.ndarray:
 
     eta : (6,) NED pose, m and rad; nu : (6,) body velocity, m/s and rad/s, FRD.
     """
-    x = np.empty((N_BLOCKS, 6))
-    x[CORIOLIS_BLOCKS] = nu[:, None] * nu[None, :]
+    x = np.zeros((N_BLOCKS, 6))
+    np.multiply(nu[:, None], nu, out=x[CORIOLIS_BLOCKS])
     x[LINEAR_DAMPING_BLOCK] = nu
-    x[QUADRATIC_DAMPING_BLOCKS] = np.abs(nu)[:, None] * nu[None, :]
-    x[13], x[14] = gravity_regressors(eta)
+    np.multiply(np.abs(nu)[:, None], nu, out=x[QUADRATIC_DAMPING_BLOCKS])
+    trig = _gravity_trig(eta)
+    x[13, :3] = trig
+    x[14, 3:] = trig
     return x
 
 

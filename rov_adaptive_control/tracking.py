@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rov_adaptive_control.kinematics import J, J_inv, pose_error
+from rov_adaptive_control.kinematics import J_and_inverse, J_inv, pose_error
 
 
 @dataclass(frozen=True, eq=False)
@@ -35,9 +35,9 @@ def tracking_errors(eta_m, nu_m, ref_n, ref_n1, K_p: np.ndarray, h_s: float) -> 
     eta_m, nu_m : (6,) measured pose (NED) and body velocity (FRD).
     ref_n, ref_n1 : references at t_n and t_(n+1), with eta_r and eta_r_dot (6,) each.
     """
-    J_n = J(eta_m)
+    J_n, J_n_inv = J_and_inverse(eta_m)
     eta_err = pose_error(eta_m, ref_n.eta_r)
-    v_ref = J_inv(eta_m) @ (ref_n.eta_r_dot - K_p @ eta_err)
+    v_ref = J_n_inv @ (ref_n.eta_r_dot - K_p @ eta_err)
     nu_err = nu_m - v_ref
     eta_pred = eta_m + h_s * (J_n @ nu_m)  # eq. (10)/(16)
     eta_err_next = pose_error(eta_pred, ref_n1.eta_r)
