@@ -25,6 +25,10 @@ setup(
             'ros-jazzy-domain-coordinator==0.12.0',
         ],
         'test': ['pytest>=7', 'pytest-timeout>=2.1'],
+        # Optional: the compiled plant kernel (rov_plant_sim/compiled.py) and Dask runs of
+        # sweeps and Monte Carlo (--scheduler). The core works without either.
+        'fast': ['numba==0.68.1'],
+        'dask': ['dask==2026.11.0', 'distributed==2026.11.0'],
     },
     zip_safe=True,
     maintainer='rov_adaptive_control developers',

@@ -8,7 +8,7 @@ from pathlib import Path
 
 from rov_adaptive_control.baselines import BASELINE_DESIGNS, BaselineConfig
 from rov_adaptive_control.experiments import figures, montecarlo, report, sweep
-from rov_adaptive_control.experiments.runner import default_workers, run_all
+from rov_adaptive_control.experiments.runner import dask_scheduler, default_workers, run_all
 from rov_adaptive_control.experiments.tables import write_csv
 from rov_adaptive_control.laws import DESIGNS
 
@@ -29,7 +29,8 @@ def command_sweep(args) -> int:
                 ("kv_multiples", args.kv_multiples)) if v is not None}
     grid = replace(grid, **changes)
     started = time.perf_counter()
-    report.write_sweep(args.out, grid, args.workers)
+    with dask_scheduler(args.scheduler):
+        report.write_sweep(args.out, grid, args.workers)
     print(f"sweep done in {time.perf_counter() - started:.0f} s; "
           f"wrote {args.out}/sweep_h.md, sweep_grid.md, *.csv, h_sweep.png, stability_*.png")
     return 0
@@ -44,7 +45,7 @@ def command_montecarlo(args) -> int:
     seeds = range(args.seed, args.seed + args.runs)
     started = time.perf_counter()
     rows = run_all(montecarlo.montecarlo_specs(scenario_from(args), controllers, seeds),
-                   args.workers)
+                   args.workers, args.scheduler)
     args.out.mkdir(parents=True, exist_ok=True)
     write_csv(args.out / "montecarlo_runs.csv", rows)
     dist = montecarlo.write_distributions(args.out, rows)
@@ -63,6 +64,12 @@ def command_report(args) -> int:
     return 0
 
 
+def _add_scheduler(parser) -> None:
+    parser.add_argument("--scheduler", metavar="ADDRESS",
+                        help="run on this Dask distributed scheduler (e.g. tcp://host:8786) "
+                             "instead of local worker processes; needs the 'dask' extra")
+
+
 def add_experiment_commands(commands) -> None:
     """Add sweep, montecarlo and report to rov-sim's subparsers."""
     from rov_adaptive_control.sim_cli import _add_scenario_arguments
@@ -77,6 +84,7 @@ def add_experiment_commands(commands) -> None:
                    help="K_v = b M_lower/h, values of b")
     s.add_argument("--seeds", type=int, nargs="+", help="noise seeds")
     s.add_argument("--duration", type=float, help="run length, s")
+    _add_scheduler(s)
     s.set_defaults(handler=command_sweep)
 
     m = commands.add_parser("montecarlo", help="error distributions over N noise seeds")
@@ -85,6 +93,7 @@ def add_experiment_commands(commands) -> None:
                    help="worker processes (default: os.cpu_count())")
     m.add_argument("--design", choices=ALL_DESIGNS + ("all",), default="all")
     m.add_argument("--runs", type=int, default=20, help="number of seeds N")
+    _add_scheduler(m)
     m.set_defaults(handler=command_montecarlo, noise="on")
 
     r = commands.add_parser("report", help="every experiment and report.md, from seeds")

@@ -1,12 +1,17 @@
-"""Run many closed-loop simulations, serially or in a process pool, with identical results.
+"""Run many closed-loop simulations, serially, in a process pool or on a Dask cluster, with
+identical results.
 
 A RunSpec is a scenario, a controller configuration (simulation.ControllerConfig or
 baselines.BaselineConfig: anything with build(h_s) -> law) and labels copied into its row.
 Every run is seeded by its scenario, so the rows depend only on the specs, never on the
-number of workers or on the order in which the pool finishes them.
+number of workers, on where they run or on the order in which they finish.
+
+Dask (the optional extra 'dask': dask and distributed) is imported only when a scheduler
+address is given, to run_all or through the dask_scheduler context.
 """
 import os
 from concurrent.futures import ProcessPoolExecutor
+from contextlib import contextmanager
 from dataclasses import dataclass
 
 import numpy as np
@@ -53,16 +58,49 @@ def run_one(spec: RunSpec) -> dict:
     return row
 
 
+# The scheduler run_all uses when none is passed; set by dask_scheduler.
+_default_scheduler = None
+
+
+@contextmanager
+def dask_scheduler(address):
+    """Within the block, run_all runs on the Dask scheduler at address ('tcp://host:port');
+    None keeps the process pool. For callers that reach run_all through other modules
+    (report.write_sweep, build_report)."""
+    global _default_scheduler
+    previous, _default_scheduler = _default_scheduler, address
+    try:
+        yield
+    finally:
+        _default_scheduler = previous
+
+
+def run_on_dask(specs: list, address: str) -> list:
+    """Rows of run_one for every spec, computed by the workers of a distributed cluster."""
+    from distributed import Client
+
+    with Client(address) as client:
+        # pure=False: two equal specs are still two runs, as in the pool.
+        futures = client.map(run_one, specs, pure=False)
+        return client.gather(futures)
+
+
 def default_workers() -> int:
     return os.cpu_count() or 1
 
 
-def run_all(specs, workers: int = None) -> list:
+def run_all(specs, workers: int = None, scheduler: str = None) -> list:
     """Rows of run_one for every spec, in the order of specs.
 
     workers : processes (default os.cpu_count()); 1 runs in this process.
+    scheduler : address of a Dask distributed scheduler (default: the one of an enclosing
+    dask_scheduler block, else none); when set, the cluster's workers run the specs and
+    `workers` is not used.
     """
     specs = list(specs)
+    scheduler = _default_scheduler if scheduler is None else scheduler
+    if scheduler is not None:
+        return run_on_dask(specs, scheduler)
     workers = default_workers() if workers is None else workers
     if workers < 1:
         raise ValueError(f"workers must be >= 1, got {workers!r}")
