@@ -10,7 +10,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from rov_adaptive_control.gains import DAAC_BLOCKS, DAC_BLOCKS, AdaptiveGains
-from rov_adaptive_control.robust_adaptation import NO_ROBUST
 from rov_adaptive_control.regressor import MASKS, N_BLOCKS, phi, phi_gradient, regressor_vectors
 from rov_adaptive_control.tracking import tracking_errors
 
@@ -53,11 +52,8 @@ class AdaptiveLaw(ABC):
     design = ""
     n_blocks = 0
 
-    def __init__(self, gains: AdaptiveGains, U0=None, robust=None):
+    def __init__(self, gains: AdaptiveGains, U0=None):
         self._masks = _masks(self.n_blocks)
-        # Robust modifications of the update (robust_adaptation.py); off = the paper's law.
-        self.robust = NO_ROBUST if robust is None else robust
-        self.robust.validate(gains.h_s)
         self.set_gains(gains)
         self._U0 = None if U0 is None else np.array(U0, dtype=float)
         if self._U0 is not None and self._U0.shape != (self.n_blocks, 6, 6):
@@ -86,39 +82,22 @@ class AdaptiveLaw(ABC):
     def reset(self) -> None:
         """Restart from U0 (default: initial_estimates for the current gains), no history."""
         self.U = self.initial_estimates() if self._U0 is None else self._U0.copy()
-        self._U_initial = self.U.copy()
         self._previous = None
         self.last = None
-
-    def forget_history(self) -> None:
-        """Drop nu_m,n-1 and tau_(n-1) (e.g. after a gap in the samples): DAC's next step
-        then does not adapt, as at n = 0, instead of a p_bar taken across the gap."""
-        self._previous = None
-
-    def set_applied_tau(self, applied_tau) -> None:
-        """The wrench actually applied over [t_n, t_(n+1)] (e.g. after saturation): DAC
-        uses it as tau_(n-1) of p_bar at the next step. Without a call it is the law's tau_n."""
-        if self._previous is not None:
-            self._previous = (self._previous[0], np.array(applied_tau, dtype=float))
 
     @property
     def U_norms(self) -> np.ndarray:
         masked = (self.U * self._masks).reshape(self.n_blocks, -1)
         return np.sqrt(np.einsum("ki,ki->k", masked, masked))
 
-    def _adapt(self, gradient: np.ndarray, scale: float, nu_err=None) -> None:
-        """U_i <- U_i - scale Gamma_i gradient_i, kept on the known structure; then the
-        robust modifications, if any (nu_err : nu~_n (6,) for the dead zone)."""
-        U_before = self.U.copy() if self.robust.active else None
+    def _adapt(self, gradient: np.ndarray, scale: float) -> None:
+        """U_i <- U_i - scale Gamma_i gradient_i, kept on the known structure."""
         if self._gamma_scalars is None:
             step = np.einsum("kij,kjl->kil", self.gains.Gamma, gradient)
         else:
             step = self._gamma_scalars * gradient
         self.U -= scale * step
         self.U *= self._masks
-        if U_before is not None:
-            self.U = self.robust.apply(U_before, self.U, self._U_initial, self._masks, nu_err,
-                                       self.gains.h_s)
 
     @abstractmethod
     def step(self, t_s: float, eta_m, nu_m, ref_n, ref_n1) -> np.ndarray:
@@ -135,10 +114,9 @@ class DAC(AdaptiveLaw):
     design = "DAC"
     n_blocks = DAC_BLOCKS
 
-    def __init__(self, gains: AdaptiveGains, U0=None, enforce_sampling_conditions: bool = True,
-                 robust=None):
+    def __init__(self, gains: AdaptiveGains, U0=None, enforce_sampling_conditions: bool = True):
         self.enforce_sampling_conditions = enforce_sampling_conditions
-        super().__init__(gains, U0, robust)
+        super().__init__(gains, U0)
 
     def set_gains(self, gains: AdaptiveGains) -> None:
         if self.enforce_sampling_conditions:
@@ -204,7 +182,7 @@ class DAC(AdaptiveLaw):
             nu_prev, tau_prev = self._previous
             p_bar = g.M_lower @ (nu_m - nu_prev) / h - tau_prev  # Sec. III-C, with tau_(n-1)
             e = self.prediction_error(self.U, x, err.nu_err, tau2, p_bar, r_hat)
-            self._adapt(phi_gradient(self._gradient_of_e @ e, x), 1.0, err.nu_err)  # (33)-(34)
+            self._adapt(phi_gradient(self._gradient_of_e @ e, x), 1.0)  # (33)-(34)
         self._previous = (nu_m.copy(), tau.copy())
 
         delta_Q = (h * h * tau2_bar @ tau2_bar + b_bar @ tau2_bar + c_bar
@@ -245,7 +223,7 @@ class DAAC(AdaptiveLaw):
         d = (err.v_ref_next - err.v_ref) / h  # eq. (51), sign as the note fixes it
         tau = (phi(self.U[:N_BLOCKS], x) + self.U[N_BLOCKS] @ d - g.K_v @ err.nu_err
                - err.J_n.T @ err.eta_err)  # eq. (48)
-        self._adapt(self.speed_gradient(x, d, err.nu_err), h, err.nu_err)  # eq. (52)
+        self._adapt(self.speed_gradient(x, d, err.nu_err), h)  # eq. (52)
 
         Q = 0.5 * float(err.eta_err @ err.eta_err + err.nu_err @ g.M_lower @ err.nu_err)
         delta_Q = -h * float(err.eta_err @ g.K_p @ err.eta_err + err.nu_err @ g.K_v @ err.nu_err)
