@@ -15,6 +15,7 @@ from rov_adaptive_control.kinematics import GimbalLockError, J_inv, pose_error
 from rov_adaptive_control.laws import DESIGNS, AdaptiveLaw, make_law
 from rov_adaptive_control.metrics import error_norms, is_bounded, summarize
 from rov_adaptive_control.reference import make_path
+from rov_adaptive_control.robust_adaptation import NO_ROBUST, RobustAdaptation
 from rov_plant_sim.parameters import (PAPER_M_LOWER, NoiseParams, PlantParams, VehicleParams,
                                       paper_mass_events)
 from rov_plant_sim.plant import PlantSimulator
@@ -60,7 +61,8 @@ class Scenario:
 class ControllerConfig:
     """Which law, with which gains. None means the note's choice scaled to h:
     K_p = I/h, K_v = M_lower/h (6-vectors or 6x6); gamma is a scalar, 15/16 scalars or
-    a (n_blocks, 6, 6) array."""
+    a (n_blocks, 6, 6) array. robust : projection / leakage / dead zone of the estimate
+    update (robust_adaptation.py); the default is off, the paper's law."""
     design: str = "DAC"
     K_p: object = None
     K_v: object = None
@@ -68,6 +70,7 @@ class ControllerConfig:
     gamma: object = 1.0
     tau2_rule: str = "paper"
     enforce_sampling_conditions: bool = True
+    robust: RobustAdaptation = NO_ROBUST
 
     def build(self, h_s: float, U0=None) -> AdaptiveLaw:
         """The law for sampling period h_s; raises ValueError on invalid gains."""
@@ -81,8 +84,9 @@ class ControllerConfig:
         gains = make_gains(h_s, K_p, K_v, M_lower, self.gamma, n_blocks, self.tau2_rule)
         if self.design == "DAC":
             return make_law("DAC", gains, U0=U0,
-                            enforce_sampling_conditions=self.enforce_sampling_conditions)
-        return make_law("DAAC", gains, U0=U0)
+                            enforce_sampling_conditions=self.enforce_sampling_conditions,
+                            robust=self.robust)
+        return make_law("DAAC", gains, U0=U0, robust=self.robust)
 
 
 def plant_params(scenario: Scenario, path) -> PlantParams:
