@@ -77,6 +77,11 @@ class AdaptiveLaw(ABC):
                              f"got {gains.n_blocks}")
         self.gains = gains
         self._M_lower_inv = np.linalg.inv(gains.M_lower)
+        # Gamma_i = alpha_i I (every grid and study here) makes Gamma_i G = alpha_i G: one
+        # broadcast product instead of a batched 6x6 matmul per sample, same numbers.
+        alphas = gains.Gamma[:, 0, 0]
+        scalar = np.array_equal(gains.Gamma, alphas[:, None, None] * np.eye(6))
+        self._gamma_scalars = alphas[:, None, None].copy() if scalar else None
 
     def reset(self) -> None:
         """Restart from U0 (default: initial_estimates for the current gains), no history."""
@@ -98,13 +103,18 @@ class AdaptiveLaw(ABC):
 
     @property
     def U_norms(self) -> np.ndarray:
-        return np.linalg.norm((self.U * self._masks).reshape(self.n_blocks, -1), axis=1)
+        masked = (self.U * self._masks).reshape(self.n_blocks, -1)
+        return np.sqrt(np.einsum("ki,ki->k", masked, masked))
 
     def _adapt(self, gradient: np.ndarray, scale: float, nu_err=None) -> None:
         """U_i <- U_i - scale Gamma_i gradient_i, kept on the known structure; then the
         robust modifications, if any (nu_err : nu~_n (6,) for the dead zone)."""
         U_before = self.U.copy() if self.robust.active else None
-        self.U -= scale * np.einsum("kij,kjl->kil", self.gains.Gamma, gradient)
+        if self._gamma_scalars is None:
+            step = np.einsum("kij,kjl->kil", self.gains.Gamma, gradient)
+        else:
+            step = self._gamma_scalars * gradient
+        self.U -= scale * step
         self.U *= self._masks
         if U_before is not None:
             self.U = self.robust.apply(U_before, self.U, self._U_initial, self._masks, nu_err,
@@ -139,6 +149,15 @@ class DAC(AdaptiveLaw):
             contraction = np.zeros((6, 6))
         self._velocity_contraction = contraction  # I - h M_lower^-1 K_v
         self._pose_contraction = np.eye(6) - gains.h_s * gains.K_p  # I - h K_p
+        # Per-gains constants of step(), computed once rather than per sample.
+        h = gains.h_s
+        self._M_lower_over_h = gains.M_lower / h
+        self._h_M_lower_inv = h * self._M_lower_inv
+        self._gradient_of_e = 2.0 * h * self._M_lower_inv  # d|e|^2/dphi = 2h M_lower^-1 e
+        self._b_bar_map = 2.0 * h * contraction  # b_bar = 2h (I - h M_lower^-1 K_v) nu~
+        A_p = self._pose_contraction
+        self._eta_decay = A_p.T @ A_p - np.eye(6)
+        self._nu_decay = contraction.T @ contraction - np.eye(6)
 
     def tau2_bar(self, b_bar: np.ndarray, c_bar: float) -> tuple:
         """(tau2_bar (6,), branch): eq. (32) with the minimum-norm root, else eq. (46).
@@ -155,12 +174,15 @@ class DAC(AdaptiveLaw):
         sign = 1.0 if float(ONES @ b_bar) >= 0.0 else -1.0
         return vertex + sign * np.sqrt(discriminant / 6.0) / (2.0 * h2) * ONES, "root"
 
-    def prediction_error(self, U, x, nu_err, tau2, p_bar) -> np.ndarray:
-        """e (6,): the predicted nu~_(n+1) with M_lower for M (the note, (33)-(34))."""
-        h = self.gains.h_s
-        r_hat = -phi(U, x)
+    def prediction_error(self, U, x, nu_err, tau2, p_bar, r_hat=None) -> np.ndarray:
+        """e (6,): the predicted nu~_(n+1) with M_lower for M (the note, (33)-(34)).
+
+        r_hat : -phi(U, x) (6,) when the caller has it already.
+        """
+        if r_hat is None:
+            r_hat = -phi(U, x)
         return (self._velocity_contraction @ nu_err
-                + h * self._M_lower_inv @ (tau2 + p_bar - r_hat))
+                + self._h_M_lower_inv @ (tau2 + p_bar - r_hat))
 
     def step(self, t_s, eta_m, nu_m, ref_n, ref_n1):
         g = self.gains
@@ -170,8 +192,8 @@ class DAC(AdaptiveLaw):
         err = tracking_errors(eta_m, nu_m, ref_n, ref_n1, g.K_p, h)
         x = regressor_vectors(eta_m, nu_m)
         r_hat = -phi(self.U, x)  # eq. (24)
-        tau1 = -g.K_v @ err.nu_err - (g.M_lower / h) @ (err.v_ref - err.v_ref_next) - r_hat
-        b_bar = 2.0 * h * self._velocity_contraction @ err.nu_err  # eq. (30)
+        tau1 = -g.K_v @ err.nu_err - self._M_lower_over_h @ (err.v_ref - err.v_ref_next) - r_hat
+        b_bar = self._b_bar_map @ err.nu_err  # eq. (30)
         c_bar = float(2.0 * err.a @ self._pose_contraction @ err.eta_err + err.a @ err.a)
         tau2_bar, branch = self.tau2_bar(b_bar, c_bar)
         tau2 = g.M_lower @ tau2_bar  # eq. (31)
@@ -181,15 +203,13 @@ class DAC(AdaptiveLaw):
         if adapted:
             nu_prev, tau_prev = self._previous
             p_bar = g.M_lower @ (nu_m - nu_prev) / h - tau_prev  # Sec. III-C, with tau_(n-1)
-            e = self.prediction_error(self.U, x, err.nu_err, tau2, p_bar)
-            self._adapt(phi_gradient(2.0 * h * self._M_lower_inv @ e, x), 1.0,
-                        err.nu_err)  # (33)-(34)
+            e = self.prediction_error(self.U, x, err.nu_err, tau2, p_bar, r_hat)
+            self._adapt(phi_gradient(self._gradient_of_e @ e, x), 1.0, err.nu_err)  # (33)-(34)
         self._previous = (nu_m.copy(), tau.copy())
 
-        A_p, A_v = self._pose_contraction, self._velocity_contraction
         delta_Q = (h * h * tau2_bar @ tau2_bar + b_bar @ tau2_bar + c_bar
-                   + err.eta_err @ (A_p.T @ A_p - np.eye(6)) @ err.eta_err
-                   + err.nu_err @ (A_v.T @ A_v - np.eye(6)) @ err.nu_err)  # eq. (25)
+                   + err.eta_err @ self._eta_decay @ err.eta_err
+                   + err.nu_err @ self._nu_decay @ err.nu_err)  # eq. (25)
         Q = float(err.eta_err @ err.eta_err + err.nu_err @ err.nu_err)  # eq. (17)
         self.last = StepDiagnostics(t_s, err.eta_err, err.nu_err, tau, Q, float(delta_Q),
                                     branch, self.U_norms, adapted)
