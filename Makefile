@@ -15,7 +15,7 @@ export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
 $(STAMP): setup.py
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
-	$(PY) -m pip install -q -e '.[ros,test,fast,dask]'
+	$(PY) -m pip install -q -e '.[ros,test,fast,dask,record]'
 	touch $(STAMP)
 
 demo: $(STAMP)

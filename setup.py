@@ -24,7 +24,11 @@ setup(
             'ros-jazzy-common-interfaces==5.3.6',
             'ros-jazzy-domain-coordinator==0.12.0',
         ],
-        'test': ['pytest>=7', 'pytest-timeout>=2.1'],
+        # recordings (rosbag2 MCAP), `rov-sim plot` of them, the Foxglove live view
+        'record': ['mcap==1.6.0', 'mcap-ros2-support==0.6.0', 'foxglove-sdk==0.30.3',
+                   'PyYAML>=6'],
+        # websockets and rosbags: independent clients/readers the tests check against
+        'test': ['pytest>=7', 'pytest-timeout>=2.1', 'websockets==17.4', 'rosbags==0.11.9'],
         # Optional: the compiled plant kernel (rov_plant_sim/compiled.py) and Dask runs of
         # sweeps and Monte Carlo (--scheduler). The core works without either.
         'fast': ['numba==0.68.1'],
@@ -42,6 +46,7 @@ setup(
             'reference_path = rov_adaptive_control.reference_node:main',
             'adaptive_controller = rov_adaptive_control.controller_node:main',
             'rov-mission = rov_adaptive_control.mission:main',
+            'mcap_recorder = rov_adaptive_control.recorder_node:main',
         ],
     },
 )

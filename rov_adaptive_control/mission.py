@@ -68,10 +68,16 @@ def parse_args(argv=None) -> argparse.Namespace:
     ap.add_argument("--timeout", type=float, default=None,
                     help="wall-clock deadline, s (default: none)")
     ap.add_argument("--quiet", action="store_true", help="no progress lines")
+    ap.add_argument("--record", metavar="FILE.mcap", default=None,
+                    help="record every /rov topic, /clock and /diagnostics (rosbag2 MCAP)")
+    ap.add_argument("--foxglove", metavar="PORT", type=int, nargs="?", const=8765, default=None,
+                    help="serve the topics live on ws://127.0.0.1:PORT (default 8765)")
     args = ap.parse_args(argv)
     if not (math.isfinite(args.h) and args.h > 0) or not (math.isfinite(args.duration)
                                                            and args.duration > 0):
         ap.error("--h and --duration must be finite and > 0")
+    if args.record is not None and not args.record.endswith(".mcap"):
+        ap.error(f"--record {args.record!r}: the file name must end in .mcap")
     for p in args.param:
         node, _, rest = p.partition(":")
         if node not in [n for n, *_ in NODES] or ":=" not in rest:
@@ -88,7 +94,9 @@ def node_commands(args, config_dir: Path) -> dict:
                                f"noise:={'true' if args.noise == 'on' else 'false'}",
                                f"seed:={args.seed}", f"path:={args.path}",
                                f"mass_events:={'true' if args.mass_events == 'on' else 'false'}",
-                               "min_ground_truth_subscribers:=1"],
+                               # the monitor, and the recorder: sample 0 waits for both
+                               "min_ground_truth_subscribers:="
+                               f"{1 + (args.record is not None)}"],
         "reference_path": common + [f"path:={args.path}"],
         "adaptive_controller": common + [f"design:={args.design}"],
     }
@@ -175,7 +183,9 @@ def _run_in_domain(args, out: Path, config_dir: Path, domain: int) -> int:
     monitor = MissionMonitor(args, context=context)
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(monitor)
+    from rov_adaptive_control.recorder_node import MissionTaps
     say = (lambda *_: None) if args.quiet else (lambda s: print(s, flush=True))
+    taps = MissionTaps(args.record, args.foxglove, context, executor, say)
     code = EXIT_OK
     try:
         env = dict(os.environ)
@@ -213,6 +223,7 @@ def _run_in_domain(args, out: Path, config_dir: Path, domain: int) -> int:
                 last_print = time.monotonic()
                 say(monitor.progress_line())
     finally:
+        taps.close(drain=code == EXIT_OK)   # while the nodes run: their last messages get in
         children.stop()
         executor.shutdown(timeout_sec=5.0)
         monitor.destroy_node()
