@@ -1,0 +1,102 @@
+"""ROS 2 node `foxglove_bridge`: serves the /rov topics, /clock and /diagnostics live over the
+Foxglove WebSocket protocol (foxglove-sdk server), bound to 127.0.0.1 only.
+
+Each topic found in the graph becomes one Foxglove channel with the ROS type as schema
+("pkg/msg/Type", ros2msg text with dependencies, as in the recordings) and message encoding
+"cdr"; the CDR bytes go through untouched (raw subscriptions), so Foxglove decodes them exactly
+as it decodes a recording. Open Foxglove, "Open connection", ws://127.0.0.1:PORT.
+
+    python -m rov_adaptive_control.foxglove_bridge --ros-args -p port:=8765
+    rov-mission --foxglove 8765
+"""
+from dataclasses import dataclass
+
+import foxglove
+from rclpy.node import Node
+
+from rov_adaptive_control.recording import (DEFAULT_PREFIXES, DEFAULT_TOPICS, TopicSelection,
+                                            TopicTap)
+from rov_adaptive_control.ros_params import declare, run_node
+
+# Loopback only: the live view is for this machine; nothing is served to the network.
+HOST = "127.0.0.1"
+DEFAULT_PORT = 8765
+
+
+@dataclass(frozen=True)
+class BridgeConfig:
+    """port: TCP port on 127.0.0.1 (0 = any free port, see FoxgloveBridgeNode.port);
+    depth: queue of each subscription, messages; discovery_period_s: graph search period, s."""
+    port: int = DEFAULT_PORT
+    selection: TopicSelection = TopicSelection()
+    depth: int = 10
+    discovery_period_s: float = 0.2
+
+    def validate(self) -> None:
+        if not 0 <= self.port <= 65535:
+            raise ValueError(f"BridgeConfig.port must be in [0, 65535], got {self.port!r}")
+        if not 1 <= self.depth <= 100000:
+            raise ValueError(f"BridgeConfig.depth must be in [1, 100000], got {self.depth!r}")
+        if not 1e-3 <= self.discovery_period_s <= 60.0:
+            raise ValueError("BridgeConfig.discovery_period_s must be in [0.001, 60] s, got "
+                             f"{self.discovery_period_s!r}")
+        self.selection.validate()
+
+
+class FoxgloveBridgeNode(Node):
+    """kwargs go to rclpy.node.Node (context, parameter_overrides)."""
+
+    def __init__(self, **kwargs):
+        super().__init__("foxglove_bridge", **kwargs)
+        ro = dict(read_only=True)
+        declare(self, "port", DEFAULT_PORT, "TCP port of the WebSocket server on 127.0.0.1; 0 "
+                "= any free port", lo=0, hi=65535, **ro)
+        declare(self, "topic_prefixes", list(DEFAULT_PREFIXES), "serve every topic starting "
+                "with one of these", constraints="absolute names", **ro)
+        declare(self, "topics", list(DEFAULT_TOPICS), "serve these topics too (exact names)",
+                constraints="absolute names", **ro)
+        declare(self, "depth", 10, "queue depth of each subscription, messages", lo=1,
+                hi=100000, **ro)
+        declare(self, "discovery_period_s", 0.2, "look for new topics this often, s", lo=1e-3,
+                hi=60.0, **ro)
+        g = lambda name: self.get_parameter(name).value  # noqa: E731
+        self.config = BridgeConfig(
+            port=g("port"),
+            selection=TopicSelection(prefixes=tuple(t for t in g("topic_prefixes") if t),
+                                     topics=tuple(t for t in g("topics") if t)),
+            depth=g("depth"), discovery_period_s=g("discovery_period_s"))
+        self.config.validate()
+        # A context of its own: the channels of this bridge go to its server only.
+        self.fox_context = foxglove.Context()
+        self.channels = {}
+        self.server = foxglove.start_server(name="rov_adaptive_control", host=HOST,
+                                            port=self.config.port, context=self.fox_context)
+        self.tap = TopicTap(self, self.config.selection, self.config.depth,
+                            self.config.discovery_period_s, self._on_topic, self._on_message)
+        self.get_logger().info(f"Foxglove WebSocket server on ws://{HOST}:{self.port}")
+
+    @property
+    def port(self) -> int:
+        """The port the server listens on (the chosen one when the parameter is 0)."""
+        return self.server.port
+
+    def _on_topic(self, tapped) -> None:
+        self.channels[tapped.topic] = foxglove.Channel(
+            tapped.topic, message_encoding="cdr", context=self.fox_context,
+            schema=foxglove.Schema(name=tapped.type_name, encoding="ros2msg",
+                                   data=tapped.definition.encode()))
+
+    def _on_message(self, tapped, data, receive_ns, _source_ns, _sequence) -> None:
+        self.channels[tapped.topic].log(bytes(data), log_time=receive_ns)
+
+    def destroy_node(self):
+        self.server.stop()
+        return super().destroy_node()
+
+
+def main(args=None):
+    run_node(FoxgloveBridgeNode, args)
+
+
+if __name__ == "__main__":
+    main()
