@@ -8,6 +8,7 @@ import numpy as np
 from rov_adaptive_control.experiments.cli import add_experiment_commands
 from rov_adaptive_control.gains import TAU2_RULES
 from rov_adaptive_control.laws import DESIGNS
+from rov_adaptive_control.plot_cli import add_plot_command
 from rov_adaptive_control.plots import path_error_figures, run_arrays
 from rov_adaptive_control.reference import PATH_NAMES
 from rov_adaptive_control.run_output import write_metrics, write_timeseries
@@ -160,6 +161,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_scenario_arguments(compare)
     compare.set_defaults(handler=command_compare)
     add_experiment_commands(commands)
+    add_plot_command(commands)
     return parser
 
 
