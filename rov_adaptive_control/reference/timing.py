@@ -46,18 +46,23 @@ def ramp_time_at_distance(s_m: float, U_mps: float, T_r_s: float) -> float:
     return 0.5 * (lo + hi)
 
 
-def smoothstep(x):
+def _unit_interval(x: float) -> float:
+    # min/max on a float: np.clip costs microseconds per scalar, and paths call this per sample.
+    return min(max(float(x), 0.0), 1.0)
+
+
+def smoothstep(x: float) -> float:
     """Quintic smoothstep S(x) = x^3 (10 - 15x + 6x^2) with x clipped to [0, 1] (note, 'Dives').
 
     S and its first two derivatives are 0 at x = 0 and S' = S'' = 0 at x = 1, so a motion
     timed by S starts and ends at rest with continuous acceleration. Dimensionless.
     """
-    x = np.clip(x, 0.0, 1.0)
+    x = _unit_interval(x)
     return x ** 3 * (10.0 - 15.0 * x + 6.0 * x ** 2)
 
 
-def smoothstep_derivative(x):
+def smoothstep_derivative(x: float) -> float:
     """dS/dx = 30 x^2 (1 - x)^2 on [0, 1]; 0 outside, where S is constant."""
     # Clipping is exact here: the polynomial vanishes at both ends of [0, 1].
-    x = np.clip(x, 0.0, 1.0)
+    x = _unit_interval(x)
     return 30.0 * x ** 2 * (1.0 - x) ** 2
