@@ -83,9 +83,9 @@ def _recording_declarations(calls: list):
         Node.declare_parameter = original
 
 
-def node_classes() -> list:
+def node_classes(scratch_dir: Path) -> list:
     """(node class, parameter overrides) of every node of the package. The overrides only
-    keep the instances harmless (no file in the working directory, no fixed TCP port)."""
+    keep the instances harmless (the recorder's file in scratch_dir, no fixed TCP port)."""
     from rclpy.parameter import Parameter
 
     from rov_adaptive_control.controller_node import ControllerNode
@@ -94,7 +94,7 @@ def node_classes() -> list:
     from rov_adaptive_control.reference_node import ReferenceNode
     from rov_plant_sim.plant_node import PlantNode
 
-    scratch = Path(tempfile.mkdtemp(prefix="param_table_")) / "scratch.mcap"
+    scratch = Path(scratch_dir) / "scratch.mcap"
     return [(PlantNode, []), (ReferenceNode, []), (ControllerNode, []),
             (RecorderNode, [Parameter("output", value=str(scratch))]),
             (FoxgloveBridgeNode, [Parameter("port", value=0)])]
@@ -110,13 +110,14 @@ def declared_parameters(context) -> list:
         Node("param_table_probe", context=context).destroy_node()
     builtin_names = {name for _node, name, *_ in builtin}
     out = []
-    for cls, overrides in node_classes():
-        calls = []
-        with _recording_declarations(calls):
-            node = cls(context=context, parameter_overrides=overrides)
-        node.destroy_node()
-        out += [DeclaredParameter(n, name, default, descriptor)
-                for n, name, default, descriptor in calls if name not in builtin_names]
+    with tempfile.TemporaryDirectory(prefix="param_table_") as scratch_dir:
+        for cls, overrides in node_classes(Path(scratch_dir)):
+            calls = []
+            with _recording_declarations(calls):
+                node = cls(context=context, parameter_overrides=overrides)
+            node.destroy_node()
+            out += [DeclaredParameter(n, name, default, descriptor)
+                    for n, name, default, descriptor in calls if name not in builtin_names]
     return out
 
 
