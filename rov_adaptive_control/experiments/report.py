@@ -129,13 +129,13 @@ def claim3_text(h_summary: list, grid) -> str:
                      for d, c in cells.items()]
             lines.append(f"- {choice} gains, noise {noise}: " + "; ".join(parts) + ".")
     for design in ("DAC", "DAAC"):
-        ok = [s["h_s"] for s in h_summary if s["choice"] == "scaled" and s["design"] == design
-              and s["bounded_fraction"] == 1.0]
-        failing = [s["h_s"] for s in h_summary if s["choice"] == "scaled"
-                   and s["design"] == design and s["bounded_fraction"] < 1.0]
-        lines.append(f"- {design}, scaled gains: bounded in every run for h in "
-                     f"{sorted(set(ok))} s; unbounded in some run for h in "
-                     f"{sorted(set(failing))} s.")
+        for noise in ("off", "on"):
+            cells = [s for s in h_summary if s["choice"] == "scaled" and s["design"] == design
+                     and s["noise"] == noise]
+            ok = sorted(s["h_s"] for s in cells if s["bounded_fraction"] == 1.0)
+            failing = sorted(s["h_s"] for s in cells if s["bounded_fraction"] < 1.0)
+            lines.append(f"- {design}, scaled gains, noise {noise}: bounded in every run for h "
+                         f"in {ok} s; unbounded in some run for h in {failing} s.")
     dac = [_cell(h_summary, choice="scaled", design="DAC", noise=n, h_s=h_max) for n in ("off", "on")]
     daac = [_cell(h_summary, choice="scaled", design="DAAC", noise=n, h_s=h_max) for n in ("off", "on")]
     dac_ok = all(c is None or c["bounded_fraction"] == 1.0 for c in dac)

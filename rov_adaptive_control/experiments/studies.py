@@ -1,7 +1,8 @@
 """Beyond the paper's settings, at h = 0.05 s on the paper mission, noise on.
 
 gamma : Gamma_i = gamma I for gamma in {0, 1, 1e2, 1e3, 1e4} (the paper's is 1).
-tau2_rule : DAC with eq. (32) ("paper") vs always (46) ("vertex").
+tau2_rule : DAC with eq. (32) ("paper") vs always (46) ("vertex"), at the paper's gains (where
+    b_bar = 0, so both take (46)) and at half of them.
 m_lower : M_lower = s diag(M_n) for s in {0.5, 0.75, 1} and the paper's (60); K_v = M_lower/h
     follows it (the note's choice), so this changes K_v too.
 noise_scale : the note's sigmas times {0.5, 1, 2}.
@@ -17,7 +18,7 @@ from rov_adaptive_control.experiments.runner import RunSpec
 from rov_adaptive_control.experiments.tables import aggregate
 from rov_adaptive_control.simulation import ControllerConfig, Scenario
 from rov_plant_sim.dynamics import RigidBody
-from rov_plant_sim.parameters import VehicleParams
+from rov_plant_sim.parameters import PAPER_M_LOWER, VehicleParams
 
 STUDY_KEYS = ("study", "value", "design")
 OFFSETS = {"0": (0.0,) * 6, "1 m": (1.0, 1.0, 1.0, 0.0, 0.0, 0.0),
@@ -74,8 +75,13 @@ def study_specs(plan: StudyPlan) -> list:
         for name, offset in OFFSETS.items():
             specs += _specs(plan, "initial_offset", name, design,
                             ControllerConfig(design=design), initial_offset=offset)
-    for rule in ("paper", "vertex"):
-        specs += _specs(plan, "tau2_rule", rule, "DAC", ControllerConfig(tau2_rule=rule))
+    # With the paper's gains b_bar = 0 and both rules give (46); half gains make them differ.
+    M_lower = np.asarray(PAPER_M_LOWER)
+    for gains_name, K_p, K_v in (("paper gains", None, None),
+                                 ("half gains", np.full(6, 0.5 / plan.h_s), 0.5 * M_lower / plan.h_s)):
+        for rule in ("paper", "vertex"):
+            specs += _specs(plan, "tau2_rule", f"{rule}, {gains_name}", "DAC",
+                            ControllerConfig(tau2_rule=rule, K_p=K_p, K_v=K_v))
     for h in plan.baseline_h_values:
         controllers = {"DAC": ControllerConfig(design="DAC", enforce_sampling_conditions=False),
                        "DAAC": ControllerConfig(design="DAAC"),
