@@ -5,6 +5,7 @@ from pathlib import Path
 
 import numpy as np
 
+from rov_adaptive_control.baselines import BASELINE_DESIGNS, BaselineConfig
 from rov_adaptive_control.experiments.cli import add_experiment_commands
 from rov_adaptive_control.gains import TAU2_RULES
 from rov_adaptive_control.laws import DESIGNS
@@ -64,7 +65,10 @@ def scenario_from(args) -> Scenario:
                     initial_offset=tuple(args.initial_offset))
 
 
-def controller_from(args, design: str) -> ControllerConfig:
+def controller_from(args, design: str):
+    """The adaptive law's config from the flags, or a baseline's (PID, CT: its own tuning)."""
+    if design in BASELINE_DESIGNS:
+        return BaselineConfig(design=design)
     return ControllerConfig(design=design, K_p=_vector6(args.Kp, "Kp"),
                             K_v=_vector6(args.Kv, "Kv"), M_lower=tuple(args.M_lower),
                             gamma=args.gamma, tau2_rule=args.tau2_rule,
@@ -154,7 +158,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="rov-sim", description=__doc__)
     commands = parser.add_subparsers(dest="command", required=True)
     run = commands.add_parser("run", help="one design on one scenario")
-    run.add_argument("--design", choices=DESIGNS, default="DAC")
+    run.add_argument("--design", choices=DESIGNS + BASELINE_DESIGNS, default="DAC",
+                     help="adaptive law (DAC, DAAC) or non-adaptive baseline (PID, CT)")
     _add_scenario_arguments(run)
     run.set_defaults(handler=command_run)
     compare = commands.add_parser("compare", help="DAC and DAAC on the same scenario and seed")

@@ -61,3 +61,12 @@ def test_console_script_is_installed_and_shows_help():
     result = subprocess.run([sys.executable, "-m", "rov_adaptive_control.sim_cli", "run", "--help"],
                             capture_output=True, text=True, timeout=120)
     assert result.returncode == 0 and "--design" in result.stdout
+
+
+@pytest.mark.parametrize("design", ["PID", "CT"])
+def test_run_takes_the_non_adaptive_baselines(tmp_path, design):
+    assert main(["run", "--design", design, "--duration", "3", "--out", str(tmp_path),
+                 "--quiet"]) == 0
+    metrics = json.loads((tmp_path / "metrics.json").read_text())
+    assert metrics["design"] == design and metrics["bounded"] is True
+    assert metrics["rms_pos_m"] < 0.1

@@ -6,7 +6,7 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
-from rov_adaptive_control.baselines import BASELINE_DESIGNS, BaselineConfig
+from rov_adaptive_control.baselines import BASELINE_DESIGNS
 from rov_adaptive_control.experiments import figures, montecarlo, report, sweep
 from rov_adaptive_control.experiments.runner import dask_scheduler, default_workers, run_all
 from rov_adaptive_control.experiments.tables import write_csv
@@ -40,8 +40,7 @@ def command_montecarlo(args) -> int:
     from rov_adaptive_control.sim_cli import controller_from, scenario_from
 
     designs = ALL_DESIGNS if args.design == "all" else (args.design,)
-    controllers = {d: BaselineConfig(design=d) if d in BASELINE_DESIGNS
-                   else controller_from(args, d) for d in designs}
+    controllers = {d: controller_from(args, d) for d in designs}
     seeds = range(args.seed, args.seed + args.runs)
     started = time.perf_counter()
     rows = run_all(montecarlo.montecarlo_specs(scenario_from(args), controllers, seeds),
