@@ -1,16 +1,43 @@
 """ROS 2 node `adaptive_controller`: the core's DAC / DAAC law between odometry and wrench.
 
-Subscribes /rov/odometry (measured state) and /rov/reference/window; publishes /rov/wrench
-(WrenchStamped, base_link_frd, stamped t_n of the odometry it answers), /rov/controller/state
-and /diagnostics.
+Subscribes /rov/odometry (measured state) and /rov/reference/window (and /clock with
+use_sim_time); publishes /rov/wrench (WrenchStamped, base_link_frd, stamped t_n of the
+odometry it answers), /rov/controller/state and /diagnostics; serves ~/arm (std_srvs/Trigger).
 
 Sample rule (deterministic whatever the arrival order): odometry n is answered as soon as the
 controller holds odometry n AND the reference at t_n and t_(n+1) (from any window received);
 waiting samples are answered in order of n.
 A repeat of odometry n (the plant re-publishes while it waits) is answered with the same,
 cached wrench; the law is stepped exactly once per sample. Odometry older than the last
-answered sample is ignored. Stamps must lie on the grid n h (h_s, read-only), else the message
-is refused and counted.
+answered sample (zero stamps after the first sample included) is dropped and counted, so no
+adaptation step ever runs with dt <= 0. Stamps must lie on the grid n h (h_s, read-only).
+
+Safety layer (issue #4); in nominal operation it leaves every wrench bit-identical:
+  * inputs: a non-finite value in any field, a quaternion with | |q| - 1 | > 0.01 (closer ones
+    are renormalised), another frame_id, an off-grid stamp or a value beyond
+    max_abs_position_m / max_abs_velocity is refused, counted per rule (refused_*), warned
+    (throttled); it never reaches the law, so state and estimates are untouched.
+  * gaps: when the previous stepped sample is not n - 1, DAC's p_bar history is dropped
+    (law.forget_history: no update across the gap, the estimates are frozen over it).
+  * failsafe (latched, like ArduSub's): it trips when the odometry skips more than
+    input_timeout_samples samples, when the newest reference window is older than
+    reference_timeout_samples samples at t_n, when no odometry came for odometry_timeout_s or an
+    odometry waited reference_timeout_s for its reference (wall clock, steady), when the law
+    fails or gives a non-finite wrench or estimates, or when /clock jumps back. In failsafe
+    every answer is a zero wrench (and a zero wrench is published every h while no odometry
+    comes, for plants that hold the latest wrench); /diagnostics is at ERROR and names the
+    reason. Fresh data alone does not resume control: ~/arm does, and only while the
+    odometry and the reference are fresh; re-arming drops the p_bar history.
+    (The reference is judged by its own rule, reference_timeout_samples: in lock-step the
+    reference node may legitimately lag the plant within its window.)
+  * clock: with use_sim_time the controller answers nothing before the first /clock (WARN
+    "waiting for /clock"). A backward jump of /clock (a restarted plant, a looped bag) resets
+    the loop: failsafe, the law restarts from its initial estimates, the sample history is
+    cleared (so the new run, from n = 0, is accepted after ~/arm).
+  * saturation: each component clamped to +-tau_max; the clamped wrench is what the law's
+    p_bar uses as tau_(n-1) (law.set_applied_tau), and saturation is counted.
+  * overruns: a step longer than h (wall) is counted and warned.
+  * lock_safety_limits (read-only): tau_max and the timeouts become read-only.
 
 /rov/controller/state is a diagnostic_msgs/DiagnosticStatus: every internal of the law's
 step is a labelled key/value (eta_err[x] ... U_norm[15], branch, Q, dQ_pred, ...), floats
@@ -24,6 +51,7 @@ set is applied at the start of the next sample: gains via law.set_gains (estimat
 a change of `design` switches to a new law of that design with fresh initial estimates
 (U_i = 0, DAAC U_16 = M_lower) and no history, logged and counted in the diagnostics.
 """
+import time
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
@@ -34,14 +62,17 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock as ClockMsg
+from std_srvs.srv import Trigger
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from rov_adaptive_control import ros_conversions as rc
 from rov_adaptive_control.gains import DAAC_BLOCKS, DAC_BLOCKS, TAU2_RULES
 from rov_adaptive_control.kinematics import GimbalLockError
 from rov_adaptive_control.laws import DESIGNS
-from rov_adaptive_control.ros_params import (BIG, RECORD_QOS, STREAM_QOS, check_vector, declare,
-                                             run_node)
+from rov_adaptive_control.robust_adaptation import RobustAdaptation
+from rov_adaptive_control.ros_params import (BIG, CLOCK_QOS, RECORD_QOS, STREAM_QOS,
+                                             check_vector, declare, run_node)
 from rov_adaptive_control.simulation import ControllerConfig
 from rov_plant_sim.parameters import PAPER_M_LOWER
 
@@ -51,9 +82,20 @@ WINDOW_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
 # Odometry samples kept while they wait for their reference (oldest dropped, counted stale).
 MAX_PENDING = 100
-LIVE_PARAMETERS = ("design", "K_p", "K_v", "M_lower", "gamma", "tau2_rule", "tau_max")
+LIVE_PARAMETERS = ("design", "K_p", "K_v", "M_lower", "gamma", "tau2_rule", "tau_max",
+                   "projection_bound", "sigma", "dead_zone")
+# Limits that lock_safety_limits makes read-only.
+SAFETY_LIMITS = ("tau_max", "input_timeout_samples", "reference_timeout_samples",
+                 "odometry_timeout_s",
+                 "reference_timeout_s", "max_abs_position_m", "max_abs_velocity")
 GAIN_MAX = 1e9
 DEFAULT_TAU_MAX = [1e4] * 6
+REFUSAL_KINDS = ("stamp", "non_finite", "quaternion", "frame", "range", "structure")
+TAU2_BRANCHES = ("root", "real_part", "vertex", "none")
+DIAGNOSTICS_PERIOD_S = 1.0
+# WARN when an estimate block moved this far (Frobenius) from its initial value: a sign of
+# drift (the paper's gains with noise: DAAC's blocks grow past 1e3 before it diverges).
+ESTIMATE_WARN_NORM = 1e3
 
 
 class ControllerNode(Node):
@@ -75,18 +117,28 @@ class ControllerNode(Node):
             self.set_parameters(fill)
         self._pending = None
         self.gains_revision = 0
-        self.counters = dict(samples=0, repeats=0, stale=0, stamp_errors=0, invalid_inputs=0,
-                             saturated=0, parameter_sets=0, parameter_refusals=0,
-                             design_changes=0, law_errors=0)
+        self.counters = dict(samples=0, repeats=0, stale=0, law_errors=0, gaps=0,
+                             saturated=0, overruns=0, failsafe_trips=0, failsafe_answers=0,
+                             arms=0, arm_refusals=0, clock_jumps=0, parameter_sets=0,
+                             parameter_refusals=0, design_changes=0, stale_windows=0,
+                             **{f"refused_{k}": 0 for k in REFUSAL_KINDS})
+        self.branch_counts = dict.fromkeys(TAU2_BRANCHES, 0)
         self.add_on_set_parameters_callback(self._on_set_parameters)
 
         self._refs = {}                 # n -> ReferenceSample
+        self._window_n = None           # sample index of the newest window's header
+        self._window_wall_s = None
         self._odom = {}                 # n -> (eta_m, nu_m) waiting for references
-        self._odom_wall_s = None
+        self._odom_wall_s = None        # when the oldest waiting odometry started to wait
         self._last_answer = None        # (n, WrenchStamped)
-        self._last_input_wall_s = None
-        self._status_note = ""
+        self._last_stepped = None       # n of the last sample the law stepped
+        self._last_input_wall_s = None  # last accepted (new) odometry sample, wall
+        self._last_saturated = False
+        self.failsafe = None            # reason (str) while latched; None = armed
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self._last_diag_wall_s = -np.inf
+        self.use_sim_time = bool(g("use_sim_time"))
+        self._clock_ns = None           # newest /clock (sim time), ns
 
         self.wrench_pub = self.create_publisher(WrenchStamped, g("wrench_topic"), RECORD_QOS)
         self.state_pub = self.create_publisher(DiagnosticStatus, g("state_topic"), RECORD_QOS)
@@ -95,12 +147,20 @@ class ControllerNode(Node):
                                                  STREAM_QOS)
         self.window_sub = self.create_subscription(MultiDOFJointTrajectory, g("window_topic"),
                                                    self._on_window, WINDOW_QOS)
-        self.watchdog = self.create_timer(0.5, self._on_watchdog, clock=self._steady)
+        if self.use_sim_time:
+            self.clock_sub = self.create_subscription(ClockMsg, "/clock", self._on_clock,
+                                                      CLOCK_QOS)
+        self.arm_srv = self.create_service(Trigger, "~/arm", self._on_arm)
+        # One period h: a stale input gives the zero wrench within its timeout plus h.
+        self.watchdog = self.create_timer(self.h_s, self._on_watchdog, clock=self._steady)
         self.get_logger().info(f"adaptive_controller: {self.law.design}, h = {self.h_s} s")
 
     # --- parameters -----------------------------------------------------------------------
     def _declare_parameters(self) -> None:
         ro = dict(read_only=True)
+        declare(self, "lock_safety_limits", False, "true: tau_max, the input timeouts and the "
+                "input ranges are read-only for this run (set at start only)", **ro)
+        limits = dict(read_only=bool(self.get_parameter("lock_safety_limits").value))
         declare(self, "design", "DAC", "control law: DAC (Design I) or DAAC (Design II); a "
                 "change restarts the estimates", constraints="one of: " + ", ".join(DESIGNS))
         declare(self, "h_s", 0.05, "sampling period h, s (checked against odometry stamps)",
@@ -120,15 +180,33 @@ class ControllerNode(Node):
                 "[0, 1e9]", lo=0.0, hi=GAIN_MAX, constraints="1, 15 (DAC) or 16 (DAAC) elements")
         declare(self, "tau2_rule", "paper", "DAC tau2: paper (eq. (32) root, else (46)) or "
                 "vertex (always (46))", constraints="one of: " + ", ".join(TAU2_RULES))
+        declare(self, "projection_bound", 0.0, "robust adaptation: radius of "
+                "||U_i - U_i(0)||_F per block, units of the block's entries; 0 = off",
+                lo=0.0, hi=BIG)
+        declare(self, "sigma", 0.0, "robust adaptation: leakage rate towards U(0), 1/s; "
+                "0 = off", lo=0.0, hi=BIG, constraints="h sigma < 1")
+        declare(self, "dead_zone", 0.0, "robust adaptation: no update while |nu~| is below "
+                "this (m/s and rad/s, norm of the 6-vector); 0 = off", lo=0.0, hi=BIG)
         declare(self, "tau_max", list(DEFAULT_TAU_MAX), "saturation |tau_i| <= tau_max[i]: "
                 "N (X, Y, Z) and N m (K, M, N), each in [0, 1e9]; the wrench is clamped",
-                lo=0.0, hi=BIG, constraints="6 elements >= 0")
+                lo=0.0, hi=BIG, constraints="6 elements >= 0", **limits)
         declare(self, "enforce_sampling_conditions", True, "DAC refuses gains that break "
                 "(42)-(43) for h", **ro)
-        declare(self, "odometry_timeout_s", 2.0, "warn when no odometry came for this long "
-                "(wall s)", lo=1e-3, hi=3600.0)
-        declare(self, "reference_timeout_s", 2.0, "warn when odometry n waited this long "
-                "(wall s) for the reference at t_n and t_(n+1)", lo=1e-3, hi=3600.0)
+        declare(self, "input_timeout_samples", 3, "failsafe when the odometry skips more "
+                "than this many samples (mission time, samples of h)", lo=1, hi=1000000,
+                **limits)
+        declare(self, "reference_timeout_samples", 8, "failsafe when the newest reference "
+                "window is older than this many samples at t_n (mission time); 8 = a "
+                "10-sample window less the two samples the law needs, so that a reference "
+                "node lagging within its window is not a fault", lo=1, hi=1000000, **limits)
+        declare(self, "odometry_timeout_s", 2.0, "failsafe when no new odometry sample came "
+                "for this long (wall s, steady clock)", lo=1e-3, hi=3600.0, **limits)
+        declare(self, "reference_timeout_s", 2.0, "failsafe when odometry n waited this long "
+                "(wall s) for the reference at t_n and t_(n+1)", lo=1e-3, hi=3600.0, **limits)
+        declare(self, "max_abs_position_m", 1e7, "odometry / reference positions beyond "
+                "+-this (m, NED) are refused", lo=1.0, hi=BIG, **limits)
+        declare(self, "max_abs_velocity", 1e3, "odometry body velocities and reference "
+                "rates beyond +-this (m/s, rad/s) are refused", lo=1e-3, hi=BIG, **limits)
         for name, default, desc in (
                 ("odometry_topic", "/rov/odometry", "measured state (nav_msgs/Odometry)"),
                 ("window_topic", "/rov/reference/window",
@@ -159,10 +237,13 @@ class ControllerNode(Node):
         check_vector("tau_max", values["tau_max"], 6, 0.0, BIG, "N, N m")
         if values["tau2_rule"] not in TAU2_RULES:
             raise ValueError(f"tau2_rule must be one of {TAU2_RULES}, got {values['tau2_rule']!r}")
+        bound = values["projection_bound"]
+        robust = RobustAdaptation(projection_bound=None if bound == 0.0 else bound,
+                                  sigma=values["sigma"], dead_zone=values["dead_zone"])
         config = ControllerConfig(design=design, K_p=K_p, K_v=K_v, M_lower=tuple(M_lower),
                                   gamma=gamma[0] if len(gamma) == 1 else gamma,
                                   tau2_rule=values["tau2_rule"],
-                                  enforce_sampling_conditions=self.enforce)
+                                  enforce_sampling_conditions=self.enforce, robust=robust)
         return config.build(self.h_s)
 
     def _on_set_parameters(self, params) -> SetParametersResult:
@@ -198,31 +279,115 @@ class ControllerNode(Node):
             self.law = candidate
         else:
             self.law.set_gains(candidate.gains)   # estimates kept
+            self.law.robust = candidate.robust
             self.get_logger().info(f"parameters {names} in effect (revision "
                                    f"{self.gains_revision})")
 
-    # --- inputs ---------------------------------------------------------------------------
+    # --- failsafe -------------------------------------------------------------------------
     def _wall_s(self) -> float:
         return self._steady.now().nanoseconds * 1e-9
+
+    def trip(self, reason: str) -> None:
+        """Latch the failsafe: zero wrench from now on until ~/arm."""
+        if self.failsafe is not None:
+            return
+        self.failsafe = reason
+        self.counters["failsafe_trips"] += 1
+        self.get_logger().error(f"FAILSAFE: {reason}; zero wrench until re-armed (~/arm)")
+        self._publish_diagnostics()
+
+    def _inputs_fresh(self) -> str:
+        """'' when odometry and reference are fresh enough to control, else why not."""
+        now = self._wall_s()
+        if self._last_input_wall_s is None or \
+                now - self._last_input_wall_s > self._value("odometry_timeout_s"):
+            return "no recent odometry"
+        if self._window_wall_s is None or \
+                now - self._window_wall_s > self._value("reference_timeout_s"):
+            return "no recent reference window"
+        if self.use_sim_time and self._clock_ns is None:
+            return "waiting for /clock"
+        return ""
+
+    def _on_arm(self, _request, response):
+        not_ready = self._inputs_fresh()
+        if not_ready:
+            self.counters["arm_refusals"] += 1
+            response.success = False
+            response.message = f"not armed: {not_ready}"
+        else:
+            if self.failsafe is not None:
+                self.counters["arms"] += 1
+                self.get_logger().warn(f"re-armed after failsafe ({self.failsafe})")
+            self.failsafe = None
+            self.law.forget_history()   # no p_bar across the failsafe period
+            response.success = True
+            response.message = "armed"
+        self._publish_diagnostics()
+        return response
+
+    # --- inputs ---------------------------------------------------------------------------
+    def _refuse(self, what: str, exc: ValueError) -> None:
+        kind = getattr(exc, "kind", "structure")
+        self.counters[f"refused_{kind}"] += 1
+        self.get_logger().warn(f"{what} refused ({kind}): {exc}", throttle_duration_sec=5.0)
+
+    def _check_ranges(self, position, rates, what: str) -> None:
+        """InputError "range" when a position or a rate is implausibly large: such values are
+        finite but would overflow the regressor (nu_i nu_j) and poison the estimates."""
+        p_max, v_max = self._value("max_abs_position_m"), self._value("max_abs_velocity")
+        if np.any(np.abs(position) > p_max) or np.any(np.abs(rates) > v_max):
+            raise rc.InputError("range", f"{what} beyond +-{p_max:g} m or +-{v_max:g} m/s, "
+                                "rad/s")
+
+    def _on_clock(self, msg: ClockMsg) -> None:
+        ns = rc.stamp_to_ns(msg.clock)
+        if self._clock_ns is not None and ns < self._clock_ns:
+            self._on_clock_jump(self._clock_ns, ns)
+        first = self._clock_ns is None
+        self._clock_ns = ns
+        if first:
+            self.get_logger().info("/clock received: sim time running")
+            self._try_step()
+
+    def _on_clock_jump(self, old_ns: int, new_ns: int) -> None:
+        """A backward jump: the mission restarted (or a bag looped). The estimates belong to
+        the old run and every stored sample to the old time line: reset the law, clear the
+        history, failsafe until re-armed."""
+        self.counters["clock_jumps"] += 1
+        self.law.reset()
+        self._refs.clear()
+        self._odom.clear()
+        self._window_n = None
+        self._last_answer = None
+        self._last_stepped = None
+        self.trip(f"/clock jumped back from {old_ns * 1e-9:.3f} s to {new_ns * 1e-9:.3f} s: "
+                  "estimates reset")
 
     def _on_window(self, msg: MultiDOFJointTrajectory) -> None:
         try:
             refs = rc.window_to_references(msg, self.h_s)
+            for sample in refs.values():
+                self._check_ranges(sample.eta_r[:3], sample.eta_r_dot, "reference")
         except (ValueError, IndexError) as exc:
-            self.counters["stamp_errors"] += 1
-            self.get_logger().warn(f"reference window refused: {exc}", throttle_duration_sec=5.0)
+            self._refuse("reference window", exc)
             return
+        n0 = rc.sample_index(msg.header.stamp, self.h_s)
+        if self._window_n is not None and n0 < self._window_n:
+            self.counters["stale_windows"] += 1
+            return
+        self._window_n = n0
+        self._window_wall_s = self._wall_s()
         self._refs.update(refs)
         self._try_step()
 
     def _on_odometry(self, msg: Odometry) -> None:
-        self._last_input_wall_s = self._wall_s()
         try:
             n = rc.sample_index(msg.header.stamp, self.h_s)
             eta_m, nu_m = rc.odometry_to_state(msg)
+            self._check_ranges(eta_m[:3], nu_m, "odometry")
         except ValueError as exc:
-            self.counters["stamp_errors" if "stamp" in str(exc) else "invalid_inputs"] += 1
-            self.get_logger().warn(f"odometry refused: {exc}", throttle_duration_sec=5.0)
+            self._refuse("odometry", exc)
             return
         if self._last_answer is not None and n <= self._last_answer[0]:
             if n == self._last_answer[0]:
@@ -231,6 +396,10 @@ class ControllerNode(Node):
             else:
                 self.counters["stale"] += 1
             return
+        if n in self._odom:
+            self.counters["repeats"] += 1
+            return
+        self._last_input_wall_s = self._wall_s()
         if not self._odom:
             self._odom_wall_s = self._wall_s()
         self._odom[n] = (eta_m, nu_m)
@@ -241,6 +410,8 @@ class ControllerNode(Node):
 
     def _try_step(self) -> None:
         """Answer the waiting odometry samples in order, each once its references are here."""
+        if self.use_sim_time and self._clock_ns is None:
+            return                      # waits for /clock (said so in the diagnostics)
         while self._odom:
             n = min(self._odom)
             if n not in self._refs or n + 1 not in self._refs:
@@ -250,29 +421,65 @@ class ControllerNode(Node):
             self._step(n, eta_m, nu_m)
 
     def _step(self, n: int, eta_m, nu_m) -> None:
+        timeout = self._value("input_timeout_samples")
+        previous = None if self._last_answer is None else self._last_answer[0]
+        if previous is not None and n - previous > timeout + 1:
+            self.trip(f"odometry stale: no sample from {previous} to {n} ({n - previous - 1} "
+                      f"missing > input_timeout_samples = {timeout})")
+        elif self._window_n is not None and \
+                n - self._window_n > self._value("reference_timeout_samples"):
+            self.trip(f"reference stale at sample {n}: newest window is from sample "
+                      f"{self._window_n} (> reference_timeout_samples = "
+                      f"{self._value('reference_timeout_samples')} old)")
+        if self.failsafe is not None:
+            self._answer_zero(n)
+            return
         self._apply_pending()
+        if self._last_stepped is not None and n != self._last_stepped + 1:
+            self.counters["gaps"] += 1
+            self.law.forget_history()   # freeze the estimates over the gap (no p_bar jump)
+        U_before = self.law.U.copy()
+        started = time.perf_counter()
         try:
             tau = self.law.step(n * self.h_s, eta_m, nu_m, self._refs[n], self._refs[n + 1])
+            fault = "" if np.all(np.isfinite(tau)) and np.all(np.isfinite(self.law.U)) else \
+                "the law gave a non-finite wrench or estimates"
         except (GimbalLockError, ValueError, FloatingPointError) as exc:
+            fault = f"the law failed: {exc}"
+        if fault:
             self.counters["law_errors"] += 1
-            self.get_logger().error(f"law step at n = {n} failed: {exc}; holding no wrench")
-            return
-        if not np.all(np.isfinite(tau)):
-            self.counters["law_errors"] += 1
-            self.get_logger().error(f"law gave a non-finite wrench at n = {n}")
+            self.law.U = U_before       # estimates untouched by the failed step
+            self.law.forget_history()
+            self.trip(f"{fault} at n = {n}")
+            self._answer_zero(n)
             return
         tau_out = np.clip(tau, -self.tau_max, self.tau_max)
-        saturated = bool(np.any(tau_out != tau))
-        if saturated:
+        self.law.set_applied_tau(tau_out)   # p_bar's tau_(n-1) is what the thrusters got
+        self._last_saturated = bool(np.any(tau_out != tau))
+        if self._last_saturated:
             self.counters["saturated"] += 1
-        stamp = rc.sample_stamp(n, self.h_s)
-        wrench = rc.tau_to_wrench(stamp, tau_out)
-        self.wrench_pub.publish(wrench)
-        self._last_answer = (n, wrench)
+        self.branch_counts[self.law.last.tau2_branch] += 1
+        self._last_stepped = n
+        self._answer(n, tau_out)
         self.counters["samples"] += 1
         for old in [k for k in self._refs if k < n]:
             del self._refs[old]
-        self.state_pub.publish(self.state_status(n, saturated, tau_out))
+        self.state_pub.publish(self.state_status(n, self._last_saturated, tau_out))
+        elapsed = time.perf_counter() - started
+        if elapsed > self.h_s:
+            self.counters["overruns"] += 1
+            self.get_logger().warn(f"overrun: step {n} took {elapsed * 1e3:.1f} ms > h = "
+                                   f"{self.h_s * 1e3:g} ms (overruns: "
+                                   f"{self.counters['overruns']})", throttle_duration_sec=5.0)
+
+    def _answer(self, n: int, tau_out) -> None:
+        wrench = rc.tau_to_wrench(rc.sample_stamp(n, self.h_s), tau_out)
+        self.wrench_pub.publish(wrench)
+        self._last_answer = (n, wrench)
+
+    def _answer_zero(self, n: int) -> None:
+        self.counters["failsafe_answers"] += 1
+        self._answer(n, np.zeros(6))
 
     # --- outputs --------------------------------------------------------------------------
     def state_status(self, n: int, saturated: bool, tau_out) -> DiagnosticStatus:
@@ -293,24 +500,72 @@ class ControllerNode(Node):
 
     def _on_watchdog(self) -> None:
         now = self._wall_s()
+        if self.failsafe is None and self._last_input_wall_s is not None:
+            if now - self._last_input_wall_s > self._value("odometry_timeout_s"):
+                self.trip(f"odometry stale: none for {now - self._last_input_wall_s:.2f} s "
+                          f"(odometry_timeout_s = {self._value('odometry_timeout_s')})")
+            elif self._odom and now - self._odom_wall_s > self._value("reference_timeout_s"):
+                self.trip(f"reference missing: odometry {min(self._odom)} waited "
+                          f"{now - self._odom_wall_s:.2f} s for t_n, t_(n+1)")
+        if self.failsafe is not None:
+            # Answer what waits with zero; with nothing waiting, tell a plant that holds the
+            # latest wrench (ZOH) to stop, stamped with the next sample.
+            # Not cached as an answer: odometry of that sample must still be taken when it comes.
+            for n in sorted(self._odom):
+                self._answer_zero(n)
+            self._odom.clear()
+            next_n = 0 if self._last_answer is None else self._last_answer[0] + 1
+            self.wrench_pub.publish(rc.tau_to_wrench(rc.sample_stamp(next_n, self.h_s),
+                                                     np.zeros(6)))
+        if now - self._last_diag_wall_s >= DIAGNOSTICS_PERIOD_S:
+            self._publish_diagnostics()
+
+    def health(self) -> tuple:
+        """(level, message, items) of the controller's health."""
+        now = self._wall_s()
         level, notes = DiagnosticStatus.OK, []
-        if self._last_input_wall_s is None or \
-                now - self._last_input_wall_s > self.get_parameter("odometry_timeout_s").value:
-            level = DiagnosticStatus.WARN
-            notes.append("no recent odometry")
-        if self._odom and \
-                now - self._odom_wall_s > self.get_parameter("reference_timeout_s").value:
-            level = DiagnosticStatus.WARN
-            notes.append(f"odometry {min(self._odom)} waits for the reference at t_n, t_(n+1)")
-            self.get_logger().warn(notes[-1], throttle_duration_sec=5.0)
-        if self.counters["law_errors"]:
+        if self.failsafe is not None:
             level = DiagnosticStatus.ERROR
-        items = [("design", self.law.design), ("gains_revision", self.gains_revision),
-                 ("last_sample", -1 if self._last_answer is None else self._last_answer[0])]
+            notes.append(f"FAILSAFE: {self.failsafe}")
+        if self.use_sim_time and self._clock_ns is None:
+            level = max(level, DiagnosticStatus.WARN)
+            notes.append("use_sim_time and no /clock yet: waiting for /clock")
+            self.get_logger().warn(notes[-1], throttle_duration_sec=5.0)
+        if self._last_input_wall_s is None:
+            level = max(level, DiagnosticStatus.WARN)
+            notes.append("no odometry yet (nothing but zero is published)")
+        refused = sum(self.counters[f"refused_{k}"] for k in REFUSAL_KINDS)
+        U_dev = float(np.max(np.linalg.norm(
+            (self.law.U - self.law.initial_estimates()).reshape(self.law.n_blocks, -1),
+            axis=1)))
+        for bad, note in ((refused, f"{refused} inputs refused"),
+                          (self.counters["overruns"], f"{self.counters['overruns']} overruns"),
+                          (self._last_saturated, "saturated"),
+                          (U_dev > ESTIMATE_WARN_NORM, f"estimates moved {U_dev:.3g} from "
+                           "their initial values")):
+            if bad:
+                level = max(level, DiagnosticStatus.WARN)
+                notes.append(note)
+        ages = {"odometry_age_s": None if self._last_input_wall_s is None
+                else now - self._last_input_wall_s,
+                "reference_age_s": None if self._window_wall_s is None
+                else now - self._window_wall_s}
+        items = [("design", self.law.design), ("armed", self.failsafe is None),
+                 ("failsafe", self.failsafe or ""), ("gains_revision", self.gains_revision),
+                 ("last_sample", -1 if self._last_answer is None else self._last_answer[0]),
+                 ("U_deviation_max", rc.fmt(U_dev)),
+                 ("U_norm_total", rc.fmt(np.linalg.norm(self.law.U_norms)))]
+        items += [(k, "" if v is None else rc.fmt(v)) for k, v in ages.items()]
         items += list(self.counters.items())
+        items += [(f"tau2_{b}", c) for b, c in self.branch_counts.items()]
+        return level, "; ".join(notes) or "ok", items
+
+    def _publish_diagnostics(self) -> None:
+        self._last_diag_wall_s = self._wall_s()
+        level, message, items = self.health()
         msg = DiagnosticArray()
         msg.header.stamp = self.get_clock().now().to_msg()
-        msg.status = [rc.status("adaptive_controller", level, "; ".join(notes) or "ok", items)]
+        msg.status = [rc.status("adaptive_controller", level, message, items)]
         self.diag_pub.publish(msg)
 
 

@@ -299,7 +299,11 @@ def _make_monitor_class():
             self._process()
 
         def _on_wrench(self, msg):
-            self.wrench[rc.sample_index(msg.header.stamp, self.h_s)] = rc.wrench_to_tau(msg)
+            n = rc.sample_index(msg.header.stamp, self.h_s)
+            # After the last sample the controller's failsafe keeps publishing a zero wrench
+            # stamped t_steps (the plant went quiet): not a sample of the run.
+            if n < self.scenario.steps:
+                self.wrench[n] = rc.wrench_to_tau(msg)
 
         def _on_state(self, msg):
             values = rc.status_values(msg)

@@ -29,6 +29,17 @@ BODY_FRAME = "base_link_frd"
 # The joint name of the single "joint" (the vehicle) of the reference window.
 WINDOW_JOINT = "base_link_frd"
 NS_PER_S = 1_000_000_000
+# | |q| - 1 | above this is a corrupt attitude (refused); below it q is renormalised.
+QUATERNION_NORM_TOLERANCE = 0.01
+
+
+class InputError(ValueError):
+    """A message refused on the way in; kind names the rule for counting: "stamp",
+    "non_finite", "quaternion", "frame", "range" or "structure"."""
+
+    def __init__(self, kind: str, message: str):
+        super().__init__(message)
+        self.kind = kind
 
 
 # --- time ---------------------------------------------------------------------------------
@@ -61,7 +72,7 @@ def sample_index(stamp: Time, h_s: float, tolerance_s: float = 1e-6) -> int:
     t_s = stamp_to_seconds(stamp)
     n = int(round(t_s / h_s))
     if n < 0 or abs(t_s - n * h_s) > tolerance_s:
-        raise ValueError(f"stamp {t_s!r} s is not a sample time n h of h = {h_s!r} s "
+        raise InputError("stamp", f"stamp {t_s!r} s is not a sample time n h of h = {h_s!r} s "
                          f"(off by {t_s - n * h_s:.3g} s)")
     return n
 
@@ -69,11 +80,16 @@ def sample_index(stamp: Time, h_s: float, tolerance_s: float = 1e-6) -> int:
 # --- pose and velocity ------------------------------------------------------------------------
 
 def quaternion_msg_to_wxyz(q) -> np.ndarray:
-    """[w, x, y, z] of a geometry_msgs/Quaternion, normalised; ValueError if not finite/zero."""
+    """[w, x, y, z] of a geometry_msgs/Quaternion, renormalised when | |q| - 1 | <= 0.01;
+    InputError for a non-finite, zero or far-from-unit quaternion (a corrupt attitude, not
+    rounding, so it is never silently "fixed")."""
     arr = np.array([q.w, q.x, q.y, q.z], dtype=float)
-    norm = float(np.linalg.norm(arr))
-    if not np.all(np.isfinite(arr)) or norm < 1e-9:
-        raise ValueError(f"invalid quaternion {arr.tolist()}")
+    if not np.all(np.isfinite(arr)):
+        raise InputError("non_finite", f"quaternion holds non-finite values {arr.tolist()}")
+    norm = float(np.sqrt(arr @ arr)) if np.all(np.abs(arr) < 1e150) else math.inf
+    if abs(norm - 1.0) > QUATERNION_NORM_TOLERANCE:
+        raise InputError("quaternion", f"quaternion norm {norm!r} is not within "
+                         f"{QUATERNION_NORM_TOLERANCE} of 1: {arr.tolist()}")
     return arr / norm
 
 
@@ -130,15 +146,19 @@ def state_to_odometry(stamp: Time, eta, nu, sigma_eta=None, sigma_nu=None) -> Od
 
 
 def odometry_to_state(msg: Odometry) -> tuple:
-    """(eta (6,), nu (6,)) of an Odometry in world_ned / base_link_frd; ValueError otherwise."""
+    """(eta (6,), nu (6,)) of an Odometry in world_ned / base_link_frd; InputError (a
+    ValueError) for another frame, a non-finite value in ANY field (covariances included: a
+    NaN there means a broken estimator upstream) or a bad quaternion."""
     if msg.header.frame_id != WORLD_FRAME or msg.child_frame_id != BODY_FRAME:
-        raise ValueError(f"odometry must be {WORLD_FRAME} -> {BODY_FRAME}, got "
+        raise InputError("frame", f"odometry must be {WORLD_FRAME} -> {BODY_FRAME}, got "
                          f"{msg.header.frame_id!r} -> {msg.child_frame_id!r}")
-    eta = pose_to_eta(msg.pose.pose)
+    p = msg.pose.pose.position
     nu = twist_to_vector6(msg.twist.twist)
-    if not (np.all(np.isfinite(eta)) and np.all(np.isfinite(nu))):
-        raise ValueError("odometry holds non-finite values")
-    return eta, nu
+    if not (math.isfinite(p.x) and math.isfinite(p.y) and math.isfinite(p.z)
+            and np.all(np.isfinite(nu)) and np.all(np.isfinite(msg.pose.covariance))
+            and np.all(np.isfinite(msg.twist.covariance))):
+        raise InputError("non_finite", "odometry holds non-finite values")
+    return pose_to_eta(msg.pose.pose), nu
 
 
 # --- wrench -----------------------------------------------------------------------------------
@@ -216,10 +236,14 @@ def window_to_references(msg: MultiDOFJointTrajectory, h_s: float) -> dict:
     from rov_adaptive_control.kinematics import J_inv
 
     if msg.header.frame_id != WORLD_FRAME:
-        raise ValueError(f"reference window must be in {WORLD_FRAME}, got {msg.header.frame_id!r}")
+        raise InputError("frame", f"reference window must be in {WORLD_FRAME}, got "
+                         f"{msg.header.frame_id!r}")
     n0 = sample_index(msg.header.stamp, h_s)
     out = {}
     for point in msg.points:
+        if not (point.transforms and point.velocities):
+            raise InputError("structure", "reference window point without transform or "
+                             "velocity")
         k_ns = int(point.time_from_start.sec) * NS_PER_S + int(point.time_from_start.nanosec)
         k = int(round(k_ns / (h_s * NS_PER_S)))
         tf = point.transforms[0]
@@ -227,6 +251,9 @@ def window_to_references(msg: MultiDOFJointTrajectory, h_s: float) -> dict:
         eta_r[:3] = (tf.translation.x, tf.translation.y, tf.translation.z)
         eta_r[3:] = quaternion_to_euler(quaternion_msg_to_wxyz(tf.rotation))
         eta_r_dot = twist_to_vector6(point.velocities[0])
+        if not (np.all(np.isfinite(eta_r[:3])) and np.all(np.isfinite(eta_r_dot))):
+            raise InputError("non_finite", f"reference window point {k} holds non-finite "
+                             "values")
         n = n0 + k
         out[n] = ReferenceSample(n * h_s, eta_r, eta_r_dot, J_inv(eta_r) @ eta_r_dot)
     return out
