@@ -258,3 +258,72 @@ def controller_driver(spinner, inbox):
     driver.controller = node
     driver.wait_matched()
     return driver
+
+
+class InProcessController:
+    """A ControllerNode in its own Context, not spun: the test calls its message callbacks
+    directly (fast, deterministic) and sees every wrench it publishes in `wrenches`."""
+
+    def __init__(self, context, h_s=0.05, overrides=()):
+        from rclpy.parameter import Parameter
+
+        from rov_adaptive_control.controller_node import ControllerNode
+        from rov_adaptive_control.reference import make_path
+
+        self.h_s = h_s
+        self.path = make_path("paper_mission")
+        self.node = ControllerNode(context=context, parameter_overrides=[
+            Parameter(name, value=value) for name, value in overrides])
+        self.wrenches = []
+        publish = self.node.wrench_pub.publish
+
+        def record(msg):
+            self.wrenches.append(msg)
+            publish(msg)
+        self.node.wrench_pub.publish = record
+
+    def window_msg(self, n, samples=10):
+        from rov_adaptive_control import ros_conversions as rc
+
+        refs = [self.path.sample((n + k) * self.h_s) for k in range(samples)]
+        return rc.references_to_window(rc.sample_stamp(n, self.h_s), refs, self.h_s, n)
+
+    def odometry_msg(self, n, eta=None, nu=None):
+        from rov_adaptive_control import ros_conversions as rc
+
+        eta = self.path.sample(n * self.h_s).eta_r if eta is None else eta
+        nu = [0.0] * 6 if nu is None else nu
+        return rc.state_to_odometry(rc.sample_stamp(n, self.h_s), eta, nu)
+
+    def sample(self, n, window=True, **kwargs):
+        """Window n (optional) then odometry n; the wrenches published meanwhile."""
+        before = len(self.wrenches)
+        if window:
+            self.node._on_window(self.window_msg(n))
+        self.node._on_odometry(self.odometry_msg(n, **kwargs))
+        return self.wrenches[before:]
+
+    def taus(self, msgs=None):
+        from rov_adaptive_control import ros_conversions as rc
+
+        return [rc.wrench_to_tau(m) for m in (self.wrenches if msgs is None else msgs)]
+
+    def arm(self):
+        from std_srvs.srv import Trigger
+
+        return self.node._on_arm(Trigger.Request(), Trigger.Response())
+
+
+@pytest.fixture
+def controller_in_process(ros_context):
+    """Factory of InProcessController(overrides=[(name, value), ...]); nodes destroyed at
+    teardown."""
+    made = []
+
+    def make(**kwargs):
+        made.append(InProcessController(ros_context, **kwargs))
+        return made[-1]
+
+    yield make
+    for c in made:
+        c.node.destroy_node()
