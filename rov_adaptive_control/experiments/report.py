@@ -57,17 +57,22 @@ def claim1_text(dist: dict, h_summary: list) -> str:
     lines = ["## Claim 1: DAC has smaller path errors than DAAC", ""]
     lines.append(f"Monte Carlo at h = {MISSION_H_S:g} s, noise on, {dac['runs']} seeds "
                  f"(`montecarlo.md`, ![distributions](montecarlo_rms_pos.png)):")
-    verdicts = []
+    evidence = []  # (agrees with the paper, why), one per comparison
     for key in ("rms_pos_m", "max_pos_m", "rms_att_rad"):
         a, b = dac[key], daac[key]
         if a is None or b is None:
             lines.append(f"- {key}: not comparable (a design has no bounded run).")
             continue
-        verdicts.append(a["p50"] < b["p50"])
+        evidence.append((a["p50"] < b["p50"], f"noise on, median {key}: DAC {_fmt(a['p50'])}, "
+                                              f"DAAC {_fmt(b['p50'])}"))
         lines.append(f"- {key} p50 / p95: DAC {_fmt(a['p50'])} / {_fmt(a['p95'])}, "
                      f"DAAC {_fmt(b['p50'])} / {_fmt(b['p95'])}.")
     lines.append(f"- bounded fraction: DAC {dac['bounded_fraction']:.2f}, "
                  f"DAAC {daac['bounded_fraction']:.2f}.")
+    if dac["bounded_fraction"] != daac["bounded_fraction"]:
+        evidence.append((dac["bounded_fraction"] > daac["bounded_fraction"],
+                         f"noise on, bounded fraction: DAC {dac['bounded_fraction']:.2f}, "
+                         f"DAAC {daac['bounded_fraction']:.2f}"))
     for noise in ("off", "on"):
         cells = [(_cell(h_summary, choice="scaled", design=d, noise=noise, h_s=MISSION_H_S))
                  for d in ("DAC", "DAAC")]
@@ -75,13 +80,23 @@ def claim1_text(dist: dict, h_summary: list) -> str:
             lines.append(f"- h sweep, scaled gains, noise {noise}: RMS position DAC "
                          f"{_fmt(cells[0]['rms_pos_m'], ' m')}, DAAC "
                          f"{_fmt(cells[1]['rms_pos_m'], ' m')}.")
-    if verdicts and all(verdicts):
-        verdict = "**agree** with the paper: DAC's median errors are smaller"
-    elif verdicts and not any(verdicts):
-        verdict = "**do not agree** with the paper: DAAC's median errors are smaller"
+            a, b = cells[0]["rms_pos_m"], cells[1]["rms_pos_m"]
+            if noise == "off" and a is not None and b is not None and a == a and b == b:
+                evidence.append((a < b, f"noise off, RMS position: DAC {_fmt(a, ' m')}, "
+                                        f"DAAC {_fmt(b, ' m')}"))
+    agreeing = [why for agrees, why in evidence if agrees]
+    disagreeing = [why for agrees, why in evidence if not agrees]
+    if agreeing and not disagreeing:
+        verdict = "**agree** with the paper"
+    elif disagreeing and not agreeing:
+        verdict = "**do not agree** with the paper"
     else:
-        verdict = "**partly agree**: DAC is smaller on some metrics, larger on others"
-    lines += ["", f"Our measurements {verdict} (bounded runs; see the bounded fractions)."]
+        verdict = "**partly agree** with the paper"
+    lines += ["", f"Our measurements {verdict}."]
+    if agreeing:
+        lines.append("In favour of DAC: " + "; ".join(agreeing) + ".")
+    if disagreeing:
+        lines.append("In favour of DAAC (or equal): " + "; ".join(disagreeing) + ".")
     return "\n".join(lines) + "\n"
 
 
