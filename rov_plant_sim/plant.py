@@ -6,7 +6,6 @@ import numpy as np
 
 from rov_plant_sim.dynamics import RigidBody
 from rov_plant_sim.fast_dynamics import FastStateDerivative
-from rov_plant_sim.integrators import rk4_step
 from rov_plant_sim.parameters import PlantParams
 
 # A substep whose start lies within this fraction of h before an event time counts as

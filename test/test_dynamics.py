@@ -6,7 +6,7 @@ import pytest
 
 from rov_adaptive_control.regressor import phi, regressor_vectors, true_blocks
 from rov_adaptive_control.kinematics import GimbalLockError
-from rov_plant_sim.dynamics import RigidBody, coriolis
+from rov_plant_sim.dynamics import coriolis
 from rov_plant_sim.fast_dynamics import FastStateDerivative
 from rov_plant_sim.integrators import rk4_step
 from rov_plant_sim.parameters import (NoiseParams, PlantParams, VehicleParams,

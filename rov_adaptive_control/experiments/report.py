@@ -4,7 +4,7 @@ The report states, for each of the paper's three claims, what the measurements s
 whichever way that comes out (../shared/notes/paper-reading.md, 'What to measure').
 """
 import time
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 
 from rov_adaptive_control.baselines import BaselineConfig
@@ -130,7 +130,7 @@ def claim2_text(grid_summary: list, grid) -> str:
 
 def claim3_text(h_summary: list, grid) -> str:
     h_max = max(grid.h_values)
-    lines = [f"## Claim 3: DAC stays stable at h of about 0.5 s where DAAC does not", "",
+    lines = ["## Claim 3: DAC stays stable at h of about 0.5 s where DAAC does not", "",
              f"h sweep (`sweep_h.md`, ![h sweep](h_sweep.png)), at h = {h_max:g} s:"]
     for choice in ("scaled", "fixed"):
         for noise in ("off", "on"):

@@ -8,9 +8,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rov_adaptive_control.reference.base import (
-    ReferencePath, check_spacing, require_finite, require_positive)
-from rov_adaptive_control.reference.timing import ramp_distance, ramp_speed
+from rov_adaptive_control.reference.base import require_finite, require_positive
+from rov_adaptive_control.reference.ramped import RampedPath
 
 
 @dataclass(frozen=True)
@@ -38,7 +37,7 @@ class HelixParams:
         require_positive(self, "radius_m", "U_mps", "T_r_s")
 
 
-class Helix(ReferencePath):
+class Helix(RampedPath):
     """Turns right (psi increasing) with heading tangent to the circle, phi_r = theta_r = 0.
 
     With the planar arc length s, psi = psi0 + s/R, (x, y) = c + R (sin psi, -cos psi) as on
@@ -66,14 +65,7 @@ class Helix(ReferencePath):
                           0.0, 0.0, 1.0 / p.radius_m])
         return eta, d_eta
 
-    def _pose_and_rate(self, t_s: float) -> tuple:
-        # Chain rule: d eta/dt = d eta/ds * ds/dt.
-        p = self.params
-        eta, d_eta = self._pose_at(ramp_distance(t_s, p.U_mps, p.T_r_s))
-        return eta, d_eta * ramp_speed(t_s, p.U_mps, p.T_r_s)
-
-    def polyline(self, ds_m: float) -> np.ndarray:
-        """eta_r (N, 6), NED, of the first turn at equal planar arc-length steps <= ds_m (m)."""
-        check_spacing(ds_m)
-        n = math.ceil(self.turn_length_m / ds_m) + 1
-        return np.array([self._pose_at(s)[0] for s in np.linspace(0.0, self.turn_length_m, n)])
+    @property
+    def polyline_length_m(self) -> float:
+        """polyline draws one turn."""
+        return self.turn_length_m

@@ -10,10 +10,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from rov_adaptive_control.reference.base import (
-    ReferencePath, check_spacing, is_finite_number, require, require_nonnegative,
-    require_positive)
+    is_finite_number, require, require_nonnegative, require_positive)
+from rov_adaptive_control.reference.ramped import RampedPath
 from rov_adaptive_control.reference.timing import (
-    ramp_distance, ramp_speed, ramp_time_at_distance, smoothstep, smoothstep_derivative)
+    ramp_time_at_distance, smoothstep, smoothstep_derivative)
 
 
 @dataclass(frozen=True)
@@ -48,7 +48,7 @@ class PaperMissionParams:
                 f"be >= dive_offset_m + 2 dive_ramp_m + dive_level_m = {dive_m!r}")
 
 
-class PaperMission(ReferencePath):
+class PaperMission(RampedPath):
     """Rounded rectangle with right-hand corners, starting at the origin heading north (+x).
 
     Segment order per lap: side 1 (L1), corner, side 2 (L2), corner, side 3 (L1), corner,
@@ -130,17 +130,7 @@ class PaperMission(ReferencePath):
                          * (smoothstep_derivative(down) - smoothstep_derivative(up)))
         return eta, d_eta
 
-    def _pose_and_rate(self, t_s: float) -> tuple:
-        # Chain rule: d eta/dt = d eta/ds * ds/dt.
-        p = self.params
-        eta, d_eta = self._pose_at(ramp_distance(t_s, p.U_mps, p.T_r_s))
-        return eta, d_eta * ramp_speed(t_s, p.U_mps, p.T_r_s)
-
-    def polyline(self, ds_m: float) -> np.ndarray:
-        """eta_r (N, 6), NED, of lap 1 at equal planar arc-length steps <= ds_m (m).
-
-        The last row closes the lap (psi = 2 pi).
-        """
-        check_spacing(ds_m)
-        n = math.ceil(self.lap_length_m / ds_m) + 1
-        return np.array([self._pose_at(s)[0] for s in np.linspace(0.0, self.lap_length_m, n)])
+    @property
+    def polyline_length_m(self) -> float:
+        """polyline draws one lap (the last row closes it, psi = 2 pi)."""
+        return self.lap_length_m

@@ -3,7 +3,6 @@
 The along-path distance s(t) and the quintic smoothstep S(x) are the ones of
 ../shared/notes/paper-reading.md, 'The "paper mission" scenario'. Times in s, distances in m.
 """
-import numpy as np
 
 
 def ramp_distance(t_s: float, U_mps: float, T_r_s: float) -> float:
