@@ -15,7 +15,7 @@ import foxglove
 from rclpy.node import Node
 
 from rov_adaptive_control.recording import (DEFAULT_PREFIXES, DEFAULT_TOPICS, TopicSelection,
-                                            TopicTap)
+                                            TopicTap, validate_tap_settings)
 from rov_adaptive_control.ros_params import declare, run_node
 
 # Loopback only: the live view is for this machine; nothing is served to the network.
@@ -35,11 +35,7 @@ class BridgeConfig:
     def validate(self) -> None:
         if not 0 <= self.port <= 65535:
             raise ValueError(f"BridgeConfig.port must be in [0, 65535], got {self.port!r}")
-        if not 1 <= self.depth <= 100000:
-            raise ValueError(f"BridgeConfig.depth must be in [1, 100000], got {self.depth!r}")
-        if not 1e-3 <= self.discovery_period_s <= 60.0:
-            raise ValueError("BridgeConfig.discovery_period_s must be in [0.001, 60] s, got "
-                             f"{self.discovery_period_s!r}")
+        validate_tap_settings("BridgeConfig", self.depth, self.discovery_period_s)
         self.selection.validate()
 
 

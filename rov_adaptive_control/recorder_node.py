@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from rclpy.node import Node
 
 from rov_adaptive_control.recording import (DEFAULT_PREFIXES, DEFAULT_TOPICS, McapBag,
-                                            TopicSelection, TopicTap)
+                                            TopicSelection, TopicTap, validate_tap_settings)
 from rov_adaptive_control.ros_params import declare, run_node
 
 
@@ -31,11 +31,7 @@ class RecorderConfig:
     def validate(self) -> None:
         if not self.output.endswith(".mcap"):
             raise ValueError(f"RecorderConfig.output must end in .mcap, got {self.output!r}")
-        if not 1 <= self.depth <= 100000:
-            raise ValueError(f"RecorderConfig.depth must be in [1, 100000], got {self.depth!r}")
-        if not 1e-3 <= self.discovery_period_s <= 60.0:
-            raise ValueError("RecorderConfig.discovery_period_s must be in [0.001, 60] s, got "
-                             f"{self.discovery_period_s!r}")
+        validate_tap_settings("RecorderConfig", self.depth, self.discovery_period_s)
         self.selection.validate()
 
 
