@@ -28,7 +28,8 @@ setup(
         'record': ['mcap==1.6.0', 'mcap-ros2-support==0.6.0', 'foxglove-sdk==0.30.3',
                    'PyYAML>=6'],
         # websockets and rosbags: independent clients/readers the tests check against
-        'test': ['pytest>=7', 'pytest-timeout>=2.1', 'websockets==17.4', 'rosbags==0.11.9'],
+        'test': ['pytest>=7', 'pytest-timeout>=2.1', 'websockets==17.4', 'rosbags==0.11.9',
+                 'hypothesis>=6.100'],
         # Optional: the compiled plant kernel (rov_plant_sim/compiled.py) and Dask runs of
         # sweeps and Monte Carlo (--scheduler). The core works without either.
         'fast': ['numba==0.68.1'],
@@ -46,6 +47,7 @@ setup(
             'reference_path = rov_adaptive_control.reference_node:main',
             'adaptive_controller = rov_adaptive_control.controller_node:main',
             'rov-mission = rov_adaptive_control.mission:main',
+            'fault_relay = rov_adaptive_control.fault_relay:main',
             'mcap_recorder = rov_adaptive_control.recorder_node:main',
         ],
     },

@@ -23,7 +23,8 @@ Safety layer (issue #4); in nominal operation it leaves every wrench bit-identic
     input_timeout_samples samples, when the newest reference window is older than
     reference_timeout_samples samples at t_n, when no odometry came for odometry_timeout_s or an
     odometry waited reference_timeout_s for its reference (wall clock, steady), when the law
-    fails or gives a non-finite wrench or estimates, or when /clock jumps back. In failsafe
+    fails or gives a non-finite wrench or estimates, when an estimate block runs away
+    (max_estimate_deviation), or when /clock jumps back. In failsafe
     every answer is a zero wrench (and a zero wrench is published every h while no odometry
     comes, for plants that hold the latest wrench); /diagnostics is at ERROR and names the
     reason. Fresh data alone does not resume control: ~/arm does, and only while the
@@ -86,7 +87,7 @@ LIVE_PARAMETERS = ("design", "K_p", "K_v", "M_lower", "gamma", "tau2_rule", "tau
                    "projection_bound", "sigma", "dead_zone")
 # Limits that lock_safety_limits makes read-only.
 SAFETY_LIMITS = ("tau_max", "input_timeout_samples", "reference_timeout_samples",
-                 "odometry_timeout_s",
+                 "odometry_timeout_s", "max_estimate_deviation",
                  "reference_timeout_s", "max_abs_position_m", "max_abs_velocity")
 GAIN_MAX = 1e9
 DEFAULT_TAU_MAX = [1e4] * 6
@@ -207,6 +208,10 @@ class ControllerNode(Node):
                 "+-this (m, NED) are refused", lo=1.0, hi=BIG, **limits)
         declare(self, "max_abs_velocity", 1e3, "odometry body velocities and reference "
                 "rates beyond +-this (m/s, rad/s) are refused", lo=1e-3, hi=BIG, **limits)
+        declare(self, "max_estimate_deviation", 1e6, "failsafe when an estimate block moved "
+                "more than this (Frobenius, units of its entries) from its initial value: "
+                "runaway adaptation, whose clamped wrench would be bounded but meaningless",
+                lo=1.0, hi=BIG, **limits)
         for name, default, desc in (
                 ("odometry_topic", "/rov/odometry", "measured state (nav_msgs/Odometry)"),
                 ("window_topic", "/rov/reference/window",
@@ -444,6 +449,11 @@ class ControllerNode(Node):
             tau = self.law.step(n * self.h_s, eta_m, nu_m, self._refs[n], self._refs[n + 1])
             fault = "" if np.all(np.isfinite(tau)) and np.all(np.isfinite(self.law.U)) else \
                 "the law gave a non-finite wrench or estimates"
+            deviation = self._estimate_deviation()
+            if not fault and deviation > self._value("max_estimate_deviation"):
+                fault = (f"estimates diverged: a block moved {deviation:.3g} from its initial "
+                         f"value (> max_estimate_deviation = "
+                         f"{self._value('max_estimate_deviation'):g})")
         except (GimbalLockError, ValueError, FloatingPointError) as exc:
             fault = f"the law failed: {exc}"
         if fault:
@@ -471,6 +481,11 @@ class ControllerNode(Node):
             self.get_logger().warn(f"overrun: step {n} took {elapsed * 1e3:.1f} ms > h = "
                                    f"{self.h_s * 1e3:g} ms (overruns: "
                                    f"{self.counters['overruns']})", throttle_duration_sec=5.0)
+
+    def _estimate_deviation(self) -> float:
+        """max_i ||U_i - U_i(0)||_F: how far adaptation has moved the estimates."""
+        deviation = (self.law.U - self.law.initial_estimates()).reshape(self.law.n_blocks, -1)
+        return float(np.sqrt(np.max(np.einsum("ki,ki->k", deviation, deviation))))
 
     def _answer(self, n: int, tau_out) -> None:
         wrench = rc.tau_to_wrench(rc.sample_stamp(n, self.h_s), tau_out)
@@ -535,9 +550,7 @@ class ControllerNode(Node):
             level = max(level, DiagnosticStatus.WARN)
             notes.append("no odometry yet (nothing but zero is published)")
         refused = sum(self.counters[f"refused_{k}"] for k in REFUSAL_KINDS)
-        U_dev = float(np.max(np.linalg.norm(
-            (self.law.U - self.law.initial_estimates()).reshape(self.law.n_blocks, -1),
-            axis=1)))
+        U_dev = self._estimate_deviation()
         for bad, note in ((refused, f"{refused} inputs refused"),
                           (self.counters["overruns"], f"{self.counters['overruns']} overruns"),
                           (self._last_saturated, "saturated"),

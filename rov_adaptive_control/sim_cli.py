@@ -12,6 +12,7 @@ from rov_adaptive_control.laws import DESIGNS
 from rov_adaptive_control.plot_cli import add_plot_command
 from rov_adaptive_control.plots import path_error_figures, run_arrays
 from rov_adaptive_control.reference import PATH_NAMES
+from rov_adaptive_control.robust_adaptation import RobustAdaptation
 from rov_adaptive_control.run_output import write_metrics, write_timeseries
 from rov_adaptive_control.simulation import ControllerConfig, Scenario, simulate
 from rov_plant_sim.parameters import PAPER_M_LOWER
@@ -51,6 +52,13 @@ def _add_scenario_arguments(parser):
                         help="lower bound of M, kg and kg m^2 (eq. (60))")
     parser.add_argument("--gamma", type=float, default=1.0, help="Gamma_i = gamma I")
     parser.add_argument("--tau2-rule", choices=TAU2_RULES, default="paper")
+    parser.add_argument("--projection-bound", type=float, default=None,
+                        help="robust adaptation: radius of ||U_i - U_i(0)||_F (default off)")
+    parser.add_argument("--sigma", type=float, default=0.0,
+                        help="robust adaptation: leakage towards U(0), 1/s (default 0, off)")
+    parser.add_argument("--dead-zone", type=float, default=0.0,
+                        help="robust adaptation: no update while |nu~| is below this "
+                        "(default 0, off)")
     parser.add_argument("--allow-unstable-gains", action="store_true",
                         help="run DAC even when its gains break (42)-(43)")
     parser.add_argument("--out", type=Path, required=True, help="output folder")
@@ -72,7 +80,9 @@ def controller_from(args, design: str):
     return ControllerConfig(design=design, K_p=_vector6(args.Kp, "Kp"),
                             K_v=_vector6(args.Kv, "Kv"), M_lower=tuple(args.M_lower),
                             gamma=args.gamma, tau2_rule=args.tau2_rule,
-                            enforce_sampling_conditions=not args.allow_unstable_gains)
+                            enforce_sampling_conditions=not args.allow_unstable_gains,
+                            robust=RobustAdaptation(args.projection_bound, args.sigma,
+                                                    args.dead_zone))
 
 
 def _run_one(scenario, config, quiet: bool, label: str):

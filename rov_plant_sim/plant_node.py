@@ -15,13 +15,20 @@ Lock-step protocol (mode = lockstep):
     late-joining or restarted controller is fine; the controller answers a repeat with the
     same wrench);
   * timeout rule: when no wrench stamped t_n came within wrench_timeout_s (wall time) the plant
-    advances with the previously applied wrench (zero before the first), counts it in
-    `wrench_timeouts` and warns. Wrenches stamped other than t_n are ignored and counted.
+    advances without it (see stale_wrench_policy), counts it in `wrench_timeouts` and warns.
+    Wrenches stamped other than t_n are ignored and counted.
   * end: after duration_s (round(duration_s / h) samples, as Scenario.steps) it stops stepping
     and publishes a final diagnostic with finished = true; it keeps spinning until shut down.
 Real-time (mode = realtime): the same start condition; then a wall timer at 1/h steps the
-plant with the latest received wrench held (ZOH) and counts `late_wrenches` (the latest
-wrench was not stamped t_n). /clock is published in both modes (mission time).
+plant with the wrench stamped t_n if it came, else by stale_wrench_policy, and counts
+`late_wrenches` (no wrench stamped t_n by the tick). /clock is published in both modes
+(mission time).
+stale_wrench_policy (what the thrusters get over a sample whose wrench is missing):
+  "zero" (default): a wrench is valid for the sample it is stamped for only, as a thruster
+  interface with a command timeout of one sample. "hold": the previously applied wrench
+  (ZOH of the latest). Holding is unsafe with the paper's deadbeat gains (K_p = I/h,
+  K_v = M_lower/h): with 30 % of the samples missing, DAC diverged within 30 s in every seed
+  tried, while with "zero" it tracked to ~6 cm (issue #4, fault relay).
 """
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
@@ -38,6 +45,7 @@ from rov_adaptive_control.simulation import Scenario, plant_params
 from rov_plant_sim.plant import PlantSimulator
 
 MODES = ("lockstep", "realtime")
+STALE_WRENCH_POLICIES = ("zero", "hold")
 
 
 class PlantNode(Node):
@@ -47,6 +55,7 @@ class PlantNode(Node):
         super().__init__("plant_sim", **kwargs)
         p = self._declare_parameters()
         self.mode = p["mode"]
+        self.hold_stale = p["stale_wrench_policy"] == "hold"
         self.h_s = p["h_s"]
         scenario = Scenario(path=p["path"], duration_s=p["duration_s"], h_s=p["h_s"],
                             substeps=p["substeps"], noise=p["noise"],
@@ -122,6 +131,9 @@ class PlantNode(Node):
              "readers before sample 0", ro, 0, 100, ""),
             ("start_publishers", ["/rov/reference/window"], "topics that must have "
              "a publisher before sample 0", ro, None, None, ""),
+            ("stale_wrench_policy", "zero", "wrench over a sample without a wrench stamped "
+             "t_n: zero (a command is valid for its sample only) or hold (the previous one)",
+             ro, None, None, "one of: " + ", ".join(STALE_WRENCH_POLICIES)),
             ("publish_clock", True, "publish /clock (mission time t_n); required in lockstep",
              ro, None, None, ""),
             ("odometry_topic", "/rov/odometry", "measured state (nav_msgs/Odometry)", ro, None,
@@ -136,6 +148,9 @@ class PlantNode(Node):
         p = {name: self.get_parameter(name).value for name, *_ in specs}
         if p["mode"] not in MODES:
             raise ValueError(f"mode must be one of {MODES}, got {p['mode']!r}")
+        if p["stale_wrench_policy"] not in STALE_WRENCH_POLICIES:
+            raise ValueError(f"stale_wrench_policy must be one of {STALE_WRENCH_POLICIES}, "
+                             f"got {p['stale_wrench_policy']!r}")
         if p["mode"] == "lockstep" and not p["publish_clock"]:
             raise ValueError("lockstep mode needs publish_clock = true")
         check_vector("initial_offset", p["initial_offset"], 6, -1e3, 1e3, "m/rad")
@@ -241,20 +256,26 @@ class PlantNode(Node):
         if now - self._last_diag_wall_s >= 1.0:
             self._publish_diagnostics()
 
+    def _without_wrench(self) -> np.ndarray:
+        """The wrench over a sample whose own wrench is missing (stale_wrench_policy)."""
+        return self.tau_held if self.hold_stale else np.zeros(6)
+
     def _realtime_tick(self) -> None:
         if self.tau_latest is None or self.tau_latest[0] != self.plant.n:
             self.counters["late_wrenches"] += 1
-        tau = self.tau_held if self.tau_latest is None else self.tau_latest[1]
-        self._advance(tau)
+            self._advance(self._without_wrench())
+        else:
+            self._advance(self.tau_latest[1])
 
     def _lockstep_watchdog(self, now: float) -> None:
         if now - self._sample_wall_s >= self.get_parameter("wrench_timeout_s").value:
             self.counters["wrench_timeouts"] += 1
             self.get_logger().warn(
                 f"no wrench stamped t = {self.plant.t_s:.3f} s within "
-                f"{self.get_parameter('wrench_timeout_s').value} s: holding the previous wrench "
+                f"{self.get_parameter('wrench_timeout_s').value} s: advancing with "
+                f"{'the previous' if self.hold_stale else 'a zero'} wrench "
                 f"(timeouts: {self.counters['wrench_timeouts']})")
-            self._advance(self.tau_held)
+            self._advance(self._without_wrench())
         elif now - self._last_publish_wall_s >= self.get_parameter("republish_period_s").value:
             self.counters["republished"] += 1
             self._publish_sample()

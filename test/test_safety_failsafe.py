@@ -199,3 +199,15 @@ def test_killed_plant_failsafe_others_alive_restarted_plant_picked_up_after_rear
         print(f"\n[restart] failsafe: {reason!r}; re-armed at sample {armed_at} of the new "
               f"run; position error {error:.3g} m at sample {n_last}; counters "
               f"{ {k: controller.counters[k] for k in ('failsafe_trips', 'failsafe_answers', 'clock_jumps', 'arms', 'gaps')} }")
+
+
+def test_runaway_estimates_trip_the_failsafe_and_keep_the_last_good_ones(
+        controller_in_process):
+    c = controller_in_process(overrides=[("max_estimate_deviation", 1.0)])
+    for n in range(40):
+        c.sample(n, eta=c.path.sample(n * H).eta_r + 0.2)
+        if c.node.failsafe is not None:
+            break
+    assert "estimates diverged" in c.node.failsafe and c.node.counters["law_errors"] == 1
+    assert c.node._estimate_deviation() <= 1.0          # the step that crossed was undone
+    assert np.all(c.taus()[-1] == 0.0)
