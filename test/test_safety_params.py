@@ -74,3 +74,30 @@ def test_lock_safety_limits_makes_the_limits_read_only(spinner):
     # tuning the law is still possible
     result = wait_future(client.set_parameters([Parameter("K_p", value=[10.0] * 6)])).results[0]
     assert result.successful, result.reason
+
+
+def test_sros2_policy_lets_only_the_controller_publish_the_wrench_and_only_tuning_tune():
+    """config/sros2/rov_policy.xml: in Enforce mode, what is not allowed is denied."""
+    import xml.etree.ElementTree as ET
+    from pathlib import Path
+
+    root = ET.parse(Path(__file__).parent.parent / "config" / "sros2" /
+                    "rov_policy.xml").getroot()
+    assert root.tag == "policy" and root.get("version") == "0.2.0"
+
+    def allowed(enclave, kind, permission):
+        names = set()
+        for rules in enclave.iter(kind):
+            if rules.get(permission) == "ALLOW":
+                names |= {e.text for e in rules}
+        return names
+
+    enclaves = {e.get("path"): e for e in root.iter("enclave")}
+    publishers = {p for p, e in enclaves.items() if "rov/wrench" in allowed(e, "topics",
+                                                                            "publish")}
+    assert publishers == {"/rov/controller"}
+    tuning = {"/adaptive_controller/set_parameters", "/adaptive_controller/arm",
+              "/adaptive_controller/set_parameters_atomically"}
+    callers = {p for p, e in enclaves.items() if tuning & allowed(e, "services", "request")}
+    assert callers == {"/rov/tuning"}
+    assert tuning <= allowed(enclaves["/rov/controller"], "services", "reply")
