@@ -68,6 +68,9 @@ def parse_args(argv=None) -> argparse.Namespace:
     ap.add_argument("--timeout", type=float, default=None,
                     help="wall-clock deadline, s (default: none)")
     ap.add_argument("--quiet", action="store_true", help="no progress lines")
+    ap.add_argument("--fault-relay", type=int, default=None, metavar="SEED",
+                    help="put fault_relay (config/fault_relay.yaml, this seed) on the odometry "
+                    "path; in lockstep the plant then re-publishes a lost sample every 50 ms")
     ap.add_argument("--record", metavar="FILE.mcap", default=None,
                     help="record every /rov topic, /clock and /diagnostics (rosbag2 MCAP)")
     ap.add_argument("--foxglove", metavar="PORT", type=int, nargs="?", const=8765, default=None,
@@ -100,6 +103,9 @@ def node_commands(args, config_dir: Path) -> dict:
         "reference_path": common + [f"path:={args.path}"],
         "adaptive_controller": common + [f"design:={args.design}"],
     }
+    if args.fault_relay is not None:
+        overrides["plant_sim"] += ["odometry_topic:=/rov/plant/odometry",
+                                   "republish_period_s:=0.05"]
     for p in args.param:
         node, _, rest = p.partition(":")
         overrides[node].append(rest)
@@ -110,6 +116,10 @@ def node_commands(args, config_dir: Path) -> dict:
         for o in overrides[name]:
             argv += ["-p", o]
         out[name] = argv
+    if args.fault_relay is not None:
+        out["fault_relay"] = [sys.executable, "-m", "rov_adaptive_control.fault_relay",
+                              "--ros-args", "--params-file", str(config_dir / "fault_relay.yaml"),
+                              "-p", f"seed:={args.fault_relay}"]
     return out
 
 

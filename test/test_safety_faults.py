@@ -115,3 +115,14 @@ def test_mission_with_a_killed_plant_exits_nonzero_naming_it(run_mission):
     stderr = proc.stderr.read()
     assert proc.wait(timeout=120) == 3
     assert "node plant_sim died" in stderr
+
+
+@pytest.mark.timeout(150)
+def test_mission_with_the_fault_relay_finishes_bounded(run_mission):
+    proc, out = run_mission("--duration", "5", "--noise", "on", "--seed", "3",
+                            "--fault-relay", "4", "--quiet")
+    _stdout, stderr = proc.communicate(timeout=140)
+    assert proc.returncode == 0, stderr
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["bounded"] and metrics["steps"] == 100 and metrics["max_pos_m"] < 0.1
+    assert "fault_relay" in json.loads((out / "pids.json").read_text())
