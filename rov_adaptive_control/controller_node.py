@@ -24,7 +24,9 @@ Safety layer (issue #4); in nominal operation it leaves every wrench bit-identic
     reference_timeout_samples samples at t_n, when no odometry came for odometry_timeout_s or an
     odometry waited reference_timeout_s for its reference (wall clock, steady), when the law
     fails or gives a non-finite wrench or estimates, when an estimate block runs away
-    (max_estimate_deviation), or when /clock jumps back. In failsafe
+    (max_estimate_deviation), or when /clock jumps back. The wall-clock silence rule is off
+    once the simulated plant reports its run finished (plant_sim status on /diagnostics),
+    so that the end of a mission is not a fault. In failsafe
     every answer is a zero wrench (and a zero wrench is published every h while no odometry
     comes, for plants that hold the latest wrench); /diagnostics is at ERROR and names the
     reason. Fresh data alone does not resume control: ~/arm does, and only while the
@@ -151,6 +153,10 @@ class ControllerNode(Node):
         if self.use_sim_time:
             self.clock_sub = self.create_subscription(ClockMsg, "/clock", self._on_clock,
                                                       CLOCK_QOS)
+        # The simulated plant says when its run is over: silence after that is not a fault.
+        self.diag_sub = self.create_subscription(DiagnosticArray, "/diagnostics",
+                                                 self._on_diagnostics, 10)
+        self.run_finished = False
         self.arm_srv = self.create_service(Trigger, "~/arm", self._on_arm)
         # One period h: a stale input gives the zero wrench within its timeout plus h.
         self.watchdog = self.create_timer(self.h_s, self._on_watchdog, clock=self._steady)
@@ -345,6 +351,15 @@ class ControllerNode(Node):
             raise rc.InputError("range", f"{what} beyond +-{p_max:g} m or +-{v_max:g} m/s, "
                                 "rad/s")
 
+    def _on_diagnostics(self, msg: DiagnosticArray) -> None:
+        for s in msg.status:
+            if s.name == "plant_sim" and \
+                    any(kv.key == "finished" and kv.value == "True" for kv in s.values):
+                if not self.run_finished:
+                    self.get_logger().info("plant_sim finished its run: idle, no failsafe on "
+                                           "the silence that follows")
+                self.run_finished = True
+
     def _on_clock(self, msg: ClockMsg) -> None:
         ns = rc.stamp_to_ns(msg.clock)
         if self._clock_ns is not None and ns < self._clock_ns:
@@ -360,6 +375,7 @@ class ControllerNode(Node):
         the old run and every stored sample to the old time line: reset the law, clear the
         history, failsafe until re-armed."""
         self.counters["clock_jumps"] += 1
+        self.run_finished = False
         self.law.reset()
         self._refs.clear()
         self._odom.clear()
@@ -515,7 +531,8 @@ class ControllerNode(Node):
 
     def _on_watchdog(self) -> None:
         now = self._wall_s()
-        if self.failsafe is None and self._last_input_wall_s is not None:
+        if self.failsafe is None and self._last_input_wall_s is not None and \
+                not self.run_finished:
             if now - self._last_input_wall_s > self._value("odometry_timeout_s"):
                 self.trip(f"odometry stale: none for {now - self._last_input_wall_s:.2f} s "
                           f"(odometry_timeout_s = {self._value('odometry_timeout_s')})")
@@ -542,6 +559,8 @@ class ControllerNode(Node):
         if self.failsafe is not None:
             level = DiagnosticStatus.ERROR
             notes.append(f"FAILSAFE: {self.failsafe}")
+        if self.run_finished:
+            notes.append("plant finished its run: idle")
         if self.use_sim_time and self._clock_ns is None:
             level = max(level, DiagnosticStatus.WARN)
             notes.append("use_sim_time and no /clock yet: waiting for /clock")
