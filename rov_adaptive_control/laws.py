@@ -120,6 +120,13 @@ class AdaptiveLaw(ABC):
             self.U = self.robust.apply(U_before, self.U, self._U_initial, self._masks, nu_err,
                                        self.gains.h_s)
 
+    def _errors_and_regressor(self, eta_m, nu_m, ref_n, ref_n1) -> tuple:
+        """The sample's tracking errors (19)-(20) and regressor vectors, both designs' input."""
+        eta_m = np.asarray(eta_m, dtype=float)
+        nu_m = np.asarray(nu_m, dtype=float)
+        err = tracking_errors(eta_m, nu_m, ref_n, ref_n1, self.gains.K_p, self.gains.h_s)
+        return eta_m, nu_m, err, regressor_vectors(eta_m, nu_m)
+
     @abstractmethod
     def step(self, t_s: float, eta_m, nu_m, ref_n, ref_n1) -> np.ndarray:
         """tau_n (6,) N and N m, body frame FRD, then the estimates' update to n+1.
@@ -187,10 +194,7 @@ class DAC(AdaptiveLaw):
     def step(self, t_s, eta_m, nu_m, ref_n, ref_n1):
         g = self.gains
         h = g.h_s
-        eta_m = np.asarray(eta_m, dtype=float)
-        nu_m = np.asarray(nu_m, dtype=float)
-        err = tracking_errors(eta_m, nu_m, ref_n, ref_n1, g.K_p, h)
-        x = regressor_vectors(eta_m, nu_m)
+        eta_m, nu_m, err, x = self._errors_and_regressor(eta_m, nu_m, ref_n, ref_n1)
         r_hat = -phi(self.U, x)  # eq. (24)
         tau1 = -g.K_v @ err.nu_err - self._M_lower_over_h @ (err.v_ref - err.v_ref_next) - r_hat
         b_bar = self._b_bar_map @ err.nu_err  # eq. (30)
@@ -238,10 +242,7 @@ class DAAC(AdaptiveLaw):
     def step(self, t_s, eta_m, nu_m, ref_n, ref_n1):
         g = self.gains
         h = g.h_s
-        eta_m = np.asarray(eta_m, dtype=float)
-        nu_m = np.asarray(nu_m, dtype=float)
-        err = tracking_errors(eta_m, nu_m, ref_n, ref_n1, g.K_p, h)
-        x = regressor_vectors(eta_m, nu_m)
+        _, _, err, x = self._errors_and_regressor(eta_m, nu_m, ref_n, ref_n1)
         d = (err.v_ref_next - err.v_ref) / h  # eq. (51), sign as the note fixes it
         tau = (phi(self.U[:N_BLOCKS], x) + self.U[N_BLOCKS] @ d - g.K_v @ err.nu_err
                - err.J_n.T @ err.eta_err)  # eq. (48)
