@@ -81,13 +81,11 @@ def check_vector(name: str, values, length, lo: float, hi: float, unit: str):
 def run_node(node_class, args=None) -> None:
     """main() body of every node, as ros2/demos demo_nodes_py talker does it."""
     rclpy.init(args=args)
-    node = None
+    node = node_class()
     try:
-        node = node_class()
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
-        if node is not None:
-            node.destroy_node()
+        node.destroy_node()
         rclpy.try_shutdown()
