@@ -1,0 +1,251 @@
+"""Benchmark of the three node processes through real DDS on loopback; prints one JSON object.
+
+Every run is one `rov-mission` (plant_sim, reference_path, adaptive_controller and the mission
+monitor as separate processes) with ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST and its own
+ROS_DOMAIN_ID from domain_coordinator.domain_id(). This process joins that domain with a probe
+node (best-effort readers, so that the plant's reliable writers never wait on it) and, where
+needed, reads /proc/<pid>/status of the node processes named in DIR/pids.json. Every figure is
+taken `--repeats` times and reported as {median, min, max} over the repeats (the machine is
+shared: read the medians, and the spread as the noise; the load average is reported).
+
+  lockstep_samples_per_s : lock-step loop rate, samples/s. From the probe's /clock readers:
+    (n_last - n_first) / (t_recv(n_last) - t_recv(n_first)), t_recv the DDS reception time
+    stamp of /clock = t_n; node start-up and discovery (before sample 0) and shutdown (after
+    the last sample) are outside that window.
+  realtime (h = 0.01 s, wall timer at 100 Hz):
+    late_fraction : late_wrenches / steps from the plant's final /diagnostics (a sample whose
+      wrench stamped t_n had not arrived by the plant's tick: late or missing), dimensionless;
+    latency_p99_ms / latency_median_ms / latency_max_ms : odometry n published -> wrench stamped
+      t_n received, ms: the DDS source time stamp of /rov/odometry n (the plant's publish) to
+      the probe's reception time stamp of /rov/wrench n. Approximation: the probe, a reader on
+      the same machine, stands in for the plant's wrench reader; the plant's own wait until its
+      next tick is not included (that is what late_fraction counts).
+  memory : VmRSS growth of each node process, MB, between the first reading at sample >= 2000
+    and the last reading before the plant's last sample (read every 1 s wall).
+Usage: python bench/dds_bench.py [--quick] [--repeats R]
+"""
+import argparse
+import contextlib
+import importlib.util
+import json
+import os
+import subprocess
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+ROV_MISSION = HERE.parent / ".venv" / "bin" / "rov-mission"
+NODE_NAMES = ("plant_sim", "reference_path", "adaptive_controller")
+MEMORY_BASELINE_SAMPLE = 2000
+
+
+def _core_bench():
+    """bench/core_bench.py as a module (bench/ is not a package): cpu_model, spread."""
+    spec = importlib.util.spec_from_file_location("core_bench", HERE / "core_bench.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+CORE = _core_bench()
+
+
+def vm_rss_mb(pid: int) -> float:
+    """VmRSS of process pid, MB (1024 kB); NaN once the process is gone."""
+    try:
+        with open(f"/proc/{pid}/status") as handle:
+            for line in handle:
+                if line.startswith("VmRSS:"):
+                    return int(line.split()[1]) / 1024.0
+    except OSError:
+        pass
+    return float("nan")
+
+
+def _make_probe(context):
+    """A node recording reception times (ns, system clock) of /clock, odometry and wrench by
+    sample n, the odometry's source time stamps, and the plant's latest /diagnostics."""
+    from diagnostic_msgs.msg import DiagnosticArray
+    from geometry_msgs.msg import WrenchStamped
+    from nav_msgs.msg import Odometry
+    from rclpy.node import Node
+    from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+    from rosgraph_msgs.msg import Clock
+
+    from rov_adaptive_control import ros_conversions as rc
+
+    qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
+                     reliability=ReliabilityPolicy.BEST_EFFORT)
+
+    class Probe(Node):
+        def __init__(self, h_s: float, latency: bool):
+            super().__init__("dds_bench_probe", context=context)
+            self.h_s = h_s
+            self.clock_recv_ns = {}
+            self.odom_source_ns = {}
+            self.wrench_recv_ns = {}
+            self.plant = None
+            self.create_subscription(Clock, "/clock", self._on_clock, qos)
+            self.create_subscription(DiagnosticArray, "/diagnostics", self._on_diag, qos)
+            if latency:
+                self.create_subscription(Odometry, "/rov/odometry", self._on_odom, qos)
+                self.create_subscription(WrenchStamped, "/rov/wrench", self._on_wrench, qos)
+
+        def latest_sample(self) -> int:
+            return max(self.clock_recv_ns, default=-1)
+
+        def _on_clock(self, msg, info):
+            self.clock_recv_ns.setdefault(rc.sample_index(msg.clock, self.h_s),
+                                          info["received_timestamp"])
+
+        def _on_odom(self, msg, info):
+            self.odom_source_ns.setdefault(rc.sample_index(msg.header.stamp, self.h_s),
+                                           info["source_timestamp"])
+
+        def _on_wrench(self, msg, info):
+            self.wrench_recv_ns.setdefault(rc.sample_index(msg.header.stamp, self.h_s),
+                                           info["received_timestamp"])
+
+        def _on_diag(self, msg, _info):
+            for st in msg.status:
+                if st.name == "plant_sim":
+                    self.plant = rc.status_values(st)
+
+    return Probe
+
+
+def run_mission(mode: str, h_s: float, duration_s: float, latency: bool = False,
+                memory: bool = False) -> dict:
+    """One rov-mission run in a fresh domain with the probe; returns the probe's records,
+    metrics.json and (memory) the RSS readings [(sample, {node: MB})]."""
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.signals import SignalHandlerOptions
+
+    steps = round(duration_s / h_s)
+    # a generous wall deadline: start-up, then at least 20 samples/s (lock-step)
+    timeout_s = 120.0 + (duration_s if mode == "realtime" else steps / 20.0)
+    with contextlib.ExitStack() as stack:
+        import domain_coordinator
+        domain = stack.enter_context(domain_coordinator.domain_id())
+        out = Path(stack.enter_context(tempfile.TemporaryDirectory(prefix="dds_bench_")))
+        env = dict(os.environ, ROS_DOMAIN_ID=str(domain),
+                   ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+        os.environ.update(ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+        context = rclpy.Context()
+        rclpy.init(context=context, domain_id=domain,
+                   signal_handler_options=SignalHandlerOptions.NO)
+        stack.callback(rclpy.try_shutdown, context=context)
+        probe = _make_probe(context)(h_s, latency)
+        executor = SingleThreadedExecutor(context=context)
+        executor.add_node(probe)
+        stack.callback(executor.shutdown, timeout_sec=5.0)
+        argv = [str(ROV_MISSION), "--mode", mode, "--h", repr(h_s), "--duration",
+                repr(duration_s), "--out", str(out), "--quiet", "--domain-id", str(domain),
+                "--timeout", repr(timeout_s)]
+        proc = subprocess.Popen(argv, env=env, stdin=subprocess.DEVNULL,
+                                stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+        pids, rss, next_read = None, [], 0.0
+        while proc.poll() is None:
+            executor.spin_once(timeout_sec=0.05)
+            if memory and time.monotonic() >= next_read:
+                next_read = time.monotonic() + 1.0
+                if pids is None and (out / "pids.json").is_file():
+                    with contextlib.suppress(json.JSONDecodeError):
+                        pids = json.loads((out / "pids.json").read_text())
+                n = probe.latest_sample()
+                if pids is not None and 0 <= n < steps - 1:
+                    rss.append((n, {name: vm_rss_mb(pids[name]) for name in NODE_NAMES}))
+        err = proc.stderr.read().decode(errors="replace")
+        if proc.returncode != 0:
+            logs = {p.name: p.read_text()[-2000:] for p in out.glob("*.log")}
+            raise RuntimeError(f"rov-mission exited {proc.returncode}: {err}\n{logs}")
+        for _ in range(20):   # the final /diagnostics is repeated every 1 s
+            executor.spin_once(timeout_sec=0.05)
+        metrics = json.loads((out / "metrics.json").read_text())
+        return dict(steps=steps, clock=probe.clock_recv_ns, odom=probe.odom_source_ns,
+                    wrench=probe.wrench_recv_ns, plant=probe.plant, metrics=metrics, rss=rss)
+
+
+def lockstep_rate(duration_s: float, repeats: int) -> dict:
+    """Lock-step loop rate (h = 0.05 s), samples/s, over the samples the probe saw."""
+    rates, steps = [], []
+    for _ in range(repeats):
+        r = run_mission("lockstep", 0.05, duration_s)
+        n0, n1 = min(r["clock"]), max(r["clock"])
+        rates.append((n1 - n0) / ((r["clock"][n1] - r["clock"][n0]) * 1e-9))
+        steps.append(r["metrics"]["steps"])
+    return {"mission_s": duration_s, "steps": steps, "samples_per_s": CORE.spread(rates),
+            "target_samples_per_s": 250.0}
+
+
+def realtime_figures(duration_s: float, repeats: int) -> dict:
+    """Real-time mode at h = 0.01 s: late/missing wrench fraction and latency, ms."""
+    h_s = 0.01
+    late, p99, p50, worst, pairs = [], [], [], [], []
+    for _ in range(repeats):
+        r = run_mission("realtime", h_s, duration_s, latency=True)
+        plant = r["plant"]
+        if plant is None or plant.get("finished") != "True":
+            raise RuntimeError("no final /diagnostics from plant_sim")
+        late.append(int(plant["late_wrenches"]) / int(plant["steps"]))
+        common = sorted(set(r["odom"]) & set(r["wrench"]))
+        lat_ms = np.array([(r["wrench"][n] - r["odom"][n]) * 1e-6 for n in common])
+        pairs.append(len(common))
+        p99.append(float(np.percentile(lat_ms, 99)))
+        p50.append(float(np.median(lat_ms)))
+        worst.append(float(lat_ms.max()))
+    return {"h_s": h_s, "mission_s": duration_s, "latency_pairs": pairs,
+            "late_fraction": CORE.spread(late), "target_late_fraction": 0.001,
+            "latency_p99_ms": CORE.spread(p99), "latency_median_ms": CORE.spread(p50),
+            "latency_max_ms": CORE.spread(worst), "target_latency_p99_ms": 2.0}
+
+
+def memory_growth(duration_s: float, repeats: int) -> dict:
+    """VmRSS growth of each node process from sample >= 2000 to the end of a lock-step run,
+    MB; with the RSS at the baseline, MB."""
+    growth = {name: [] for name in NODE_NAMES}
+    base = {name: [] for name in NODE_NAMES}
+    spans = []
+    for _ in range(repeats):
+        r = run_mission("lockstep", 0.05, duration_s, memory=True)
+        after = [(n, v) for n, v in r["rss"] if n >= MEMORY_BASELINE_SAMPLE]
+        if len(after) < 2:
+            raise RuntimeError("too few RSS readings after the baseline sample")
+        (n0, v0), (n1, v1) = after[0], after[-1]
+        spans.append([n0, n1])
+        for name in NODE_NAMES:
+            growth[name].append(v1[name] - v0[name])
+            base[name].append(v0[name])
+    return {"mission_s": duration_s, "samples": round(duration_s / 0.05),
+            "readings_between_samples": spans, "target_growth_mb": 5.0,
+            "growth_mb": {n: CORE.spread(v) for n, v in growth.items()},
+            "rss_at_baseline_mb": {n: CORE.spread(v) for n, v in base.items()}}
+
+
+def main() -> None:
+    from rclpy.utilities import get_rmw_implementation_identifier
+
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--quick", action="store_true",
+                    help="short runs: lock-step 200 s mission, real-time 10 s, memory 6000 "
+                    "samples (default: 600 s, 60 s, 72,000 samples)")
+    ap.add_argument("--repeats", type=int, default=3)
+    args = ap.parse_args()
+    lock_s, rt_s, mem_s = (200.0, 10.0, 300.0) if args.quick else (600.0, 60.0, 3600.0)
+    result = {"cpu_model": CORE.cpu_model(), "cores": os.cpu_count(),
+              "load_average_start": list(os.getloadavg()), "quick": args.quick,
+              "repeats": args.repeats,
+              "rmw": get_rmw_implementation_identifier()}
+    result["lockstep"] = lockstep_rate(lock_s, args.repeats)
+    result["realtime"] = realtime_figures(rt_s, args.repeats)
+    result["memory"] = memory_growth(mem_s, args.repeats)
+    result["load_average_end"] = list(os.getloadavg())
+    print(json.dumps(result, indent=2))
+
+
+if __name__ == "__main__":
+    main()
