@@ -189,7 +189,7 @@ def odometry_fields(draw):
     pokes = draw(st.lists(st.tuples(st.sampled_from(FIELDS), value), min_size=k, max_size=k))
     return dict(
         pokes=pokes,
-        stamp=draw(st.sampled_from(["same", "old", "zero", "raw"])),
+        stamp=draw(st.sampled_from(["same", "old", "zero", "raw", "off_grid"])),
         raw_stamp=(draw(st.integers(0, 2**31 - 1)), draw(st.integers(0, 999_999_999))),
         index=draw(st.integers(0, 35)),
         window_skip=draw(st.integers(0, 12)) == 0,
@@ -203,7 +203,8 @@ def test_property_any_message_gives_a_finite_bounded_wrench(controller_in_proces
     c = controller_in_process(overrides=[("tau_max", tau_max.tolist())])
     state = {"n": 0, "examples": 0}
 
-    @settings(max_examples=2000, deadline=None, database=None,
+    # derandomize: the same 2000 messages on every machine, so that CI runs what was run here.
+    @settings(max_examples=2000, deadline=None, database=None, derandomize=True,
               suppress_health_check=[HealthCheck.too_slow])
     @given(fields=odometry_fields())
     def one_message(fields):
@@ -230,6 +231,8 @@ def test_property_any_message_gives_a_finite_bounded_wrench(controller_in_proces
                 fresh = False
                 if fields["stamp"] == "raw":
                     msg.header.stamp.sec, msg.header.stamp.nanosec = fields["raw_stamp"]
+                elif fields["stamp"] == "off_grid":
+                    msg.header.stamp = rc.seconds_to_stamp(n * H + 0.0123)
                 else:
                     msg.header.stamp = rc.sample_stamp(
                         {"same": n - 1, "old": max(0, n - 3), "zero": 0}[fields["stamp"]], H)
