@@ -240,9 +240,13 @@ def main() -> None:
               "load_average_start": list(os.getloadavg()), "quick": args.quick,
               "repeats": args.repeats,
               "rmw": get_rmw_implementation_identifier()}
-    result["lockstep"] = lockstep_rate(lock_s, args.repeats)
-    result["realtime"] = realtime_figures(rt_s, args.repeats)
-    result["memory"] = memory_growth(mem_s, args.repeats)
+    sections = (("lockstep", lockstep_rate, lock_s), ("realtime", realtime_figures, rt_s),
+                ("memory", memory_growth, mem_s))
+    for key, figures, duration_s in sections:
+        try:
+            result[key] = figures(duration_s, args.repeats)
+        except RuntimeError as exc:   # a failed run is reported; the other sections still run
+            result[key] = {"error": str(exc)[:4000]}
     result["load_average_end"] = list(os.getloadavg())
     print(json.dumps(result, indent=2))
 
