@@ -22,7 +22,8 @@ Safety layer (issue #4); in nominal operation it leaves every wrench bit-identic
   * failsafe (latched, like ArduSub's): it trips when the odometry skips more than
     input_timeout_samples samples, when the newest reference window is older than
     reference_timeout_samples samples at t_n, when no odometry came for odometry_timeout_s or an
-    odometry waited reference_timeout_s for its reference (wall clock, steady), when the law
+    odometry waited reference_timeout_s for its reference (wall clock, steady; from the first
+    answered sample on, since waiting for the first reference is start-up), when the law
     fails or gives a non-finite wrench or estimates, when an estimate block runs away
     (max_estimate_deviation), or when /clock jumps back. The wall-clock silence rule is off
     once the simulated plant reports its run finished (plant_sim status on /diagnostics),
@@ -536,7 +537,10 @@ class ControllerNode(Node):
             if now - self._last_input_wall_s > self._value("odometry_timeout_s"):
                 self.trip(f"odometry stale: none for {now - self._last_input_wall_s:.2f} s "
                           f"(odometry_timeout_s = {self._value('odometry_timeout_s')})")
-            elif self._odom and now - self._odom_wall_s > self._value("reference_timeout_s"):
+            # Before the first answer the controller is starting up, not failing: waiting
+            # for the first reference (slow discovery on a loaded machine) publishes nothing.
+            elif self._odom and self._last_answer is not None and \
+                    now - self._odom_wall_s > self._value("reference_timeout_s"):
                 self.trip(f"reference missing: odometry {min(self._odom)} waited "
                           f"{now - self._odom_wall_s:.2f} s for t_n, t_(n+1)")
         if self.failsafe is not None:
