@@ -57,6 +57,7 @@ def test_mission_recording_holds_every_topic_and_the_wrenches_of_the_run(run_mis
     assert steps == 40
 
     msgs, header, summary, metadata = decoded(bag)
+    counts = {t: len(v) for t, v in msgs.items()}
     # rosbag2 conventions
     assert header.profile == "ros2"
     channels = {c.topic: c for c in summary.channels.values()}
@@ -73,6 +74,14 @@ def test_mission_recording_holds_every_topic_and_the_wrenches_of_the_run(run_mis
         sum(len(v) for v in msgs.values())
     assert {t["topic_metadata"]["name"]: t["message_count"]
             for t in info["topics_with_message_count"]} == {t: len(v) for t, v in msgs.items()}
+
+    # A controller that hears nothing after the run may trip its failsafe and send a zero
+    # wrench stamped with the next sample: legitimate, and kept apart from the run's wrenches.
+    after_run = [m for m in msgs["/rov/wrench"] if sample_of(m.header.stamp) >= steps]
+    for m in after_run:
+        f, t = m.wrench.force, m.wrench.torque
+        assert [f.x, f.y, f.z, t.x, t.y, t.z] == [0.0] * 6
+    msgs["/rov/wrench"] = [m for m in msgs["/rov/wrench"] if m not in after_run]
 
     # every sample of the run on the sampled topics
     for topic in ("/rov/wrench", "/rov/odometry", "/rov/odometry/ground_truth",
@@ -103,8 +112,7 @@ def test_mission_recording_holds_every_topic_and_the_wrenches_of_the_run(run_mis
 
     with AnyReader([bag]) as reader:
         assert {c.topic: c.msgtype for c in reader.connections} == EXPECTED_TYPES
-        assert {c.topic: c.msgcount for c in reader.connections} == \
-            {t: len(v) for t, v in msgs.items()}
+        assert {c.topic: c.msgcount for c in reader.connections} == counts
         truth = [reader.deserialize(raw, c.msgtype) for c, _t, raw in reader.messages(
             [c for c in reader.connections if c.topic == "/rov/odometry/ground_truth"])]
     assert np.isfinite([m.pose.pose.position.x for m in truth]).all()
