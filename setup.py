@@ -49,6 +49,7 @@ setup(
             'rov-mission = rov_adaptive_control.mission:main',
             'fault_relay = rov_adaptive_control.fault_relay:main',
             'mcap_recorder = rov_adaptive_control.recorder_node:main',
+            'foxglove_bridge = rov_adaptive_control.foxglove_bridge:main',
         ],
     },
 )

@@ -5,7 +5,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PKG=rov_adaptive_control
-EXECUTABLES=(plant_sim reference_path adaptive_controller rov-mission rov-sim)
+EXECUTABLES=(plant_sim reference_path adaptive_controller rov-mission rov-sim fault_relay mcap_recorder foxglove_bridge)
 CONFIGS=(plant_sim.yaml reference_path.yaml adaptive_controller.yaml)
 PYTHON=${PYTHON:-python3}
 
