@@ -22,7 +22,7 @@ shared: read the medians, and the spread as the noise; the load average is repor
       next tick is not included (that is what late_fraction counts).
   memory : VmRSS growth of each node process, MB, between the first reading at sample >= 2000
     and the last reading before the plant's last sample (read every 1 s wall).
-Usage: python bench/dds_bench.py [--quick] [--repeats R]
+Usage: python bench/dds_bench.py [--quick] [--repeats R] [--only SECTION ...]
 """
 import argparse
 import contextlib
@@ -234,6 +234,8 @@ def main() -> None:
                     help="short runs: lock-step 200 s mission, real-time 10 s, memory 6000 "
                     "samples (default: 600 s, 60 s, 72,000 samples)")
     ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--only", choices=("lockstep", "realtime", "memory"), action="append",
+                    help="run only this section (repeatable; default: all three)")
     args = ap.parse_args()
     lock_s, rt_s, mem_s = (200.0, 10.0, 300.0) if args.quick else (600.0, 60.0, 3600.0)
     result = {"cpu_model": CORE.cpu_model(), "cores": os.cpu_count(),
@@ -243,6 +245,8 @@ def main() -> None:
     sections = (("lockstep", lockstep_rate, lock_s), ("realtime", realtime_figures, rt_s),
                 ("memory", memory_growth, mem_s))
     for key, figures, duration_s in sections:
+        if args.only and key not in args.only:
+            continue
         try:
             result[key] = figures(duration_s, args.repeats)
         except RuntimeError as exc:   # a failed run is reported; the other sections still run
