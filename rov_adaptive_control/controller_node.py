@@ -107,6 +107,8 @@ class ControllerNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__("adaptive_controller", **kwargs)
+        self._values = {}
+        self.add_post_set_parameters_callback(self._on_parameters_set)
         self._declare_parameters()
         g = self._value
         self.h_s = g("h_s")
@@ -130,6 +132,7 @@ class ControllerNode(Node):
         self.add_on_set_parameters_callback(self._on_set_parameters)
 
         self._refs = {}                 # n -> ReferenceSample
+        self._window_cache = {}         # n -> (raw point, ReferenceSample) of recent windows
         self._window_n = None           # sample index of the newest window's header
         self._window_wall_s = None
         self._odom = {}                 # n -> (eta_m, nu_m) waiting for references
@@ -138,6 +141,7 @@ class ControllerNode(Node):
         self._last_stepped = None       # n of the last sample the law stepped
         self._last_input_wall_s = None  # last accepted (new) odometry sample, wall
         self._last_saturated = False
+        self._state_msgs = {}           # n_blocks -> /rov/controller/state, refilled per sample
         self.failsafe = None            # reason (str) while latched; None = armed
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._last_diag_wall_s = -np.inf
@@ -229,8 +233,17 @@ class ControllerNode(Node):
             declare(self, name, default, desc, **ro)
 
     def _value(self, name: str):
-        """A parameter's value; None for a declared but unset one (K_p, K_v)."""
-        return self.get_parameter_or(name).value
+        """A parameter's value; None for a declared but unset one (K_p, K_v).
+
+        Read from a copy kept current by the post-set callback: the sample path reads several
+        limits per sample, and rclpy's get_parameter costs microseconds each."""
+        if name not in self._values:
+            self._values[name] = self.get_parameter_or(name).value
+        return self._values[name]
+
+    def _on_parameters_set(self, params) -> None:
+        for p in params:
+            self._values[p.name] = p.value
 
     def _build(self, values: dict):
         """A new law from parameter values; ValueError (reason) for anything invalid."""
@@ -379,6 +392,7 @@ class ControllerNode(Node):
         self.run_finished = False
         self.law.reset()
         self._refs.clear()
+        self._window_cache.clear()
         self._odom.clear()
         self._window_n = None
         self._last_answer = None
@@ -388,7 +402,7 @@ class ControllerNode(Node):
 
     def _on_window(self, msg: MultiDOFJointTrajectory) -> None:
         try:
-            refs = rc.window_to_references(msg, self.h_s)
+            refs = rc.window_to_references(msg, self.h_s, self._window_cache)
             for sample in refs.values():
                 self._check_ranges(sample.eta_r[:3], sample.eta_r_dot, "reference")
         except (ValueError, IndexError) as exc:
@@ -489,8 +503,6 @@ class ControllerNode(Node):
         self._last_stepped = n
         self._answer(n, tau_out)
         self.counters["samples"] += 1
-        for old in [k for k in self._refs if k < n]:
-            del self._refs[old]
         self.state_pub.publish(self.state_status(n, self._last_saturated, tau_out))
         elapsed = time.perf_counter() - started
         if elapsed > self.h_s:
@@ -508,6 +520,11 @@ class ControllerNode(Node):
         wrench = rc.tau_to_wrench(rc.sample_stamp(n, self.h_s), tau_out)
         self.wrench_pub.publish(wrench)
         self._last_answer = (n, wrench)
+        # References before t_n are never needed again (failsafe answers included, so that
+        # a long failsafe does not pile them up).
+        for held in (self._refs, self._window_cache):
+            for old in [k for k in held if k < n]:
+                del held[old]
 
     def _answer_zero(self, n: int) -> None:
         self.counters["failsafe_answers"] += 1
@@ -515,20 +532,35 @@ class ControllerNode(Node):
 
     # --- outputs --------------------------------------------------------------------------
     def state_status(self, n: int, saturated: bool, tau_out) -> DiagnosticStatus:
+        """/rov/controller/state of sample n. One message is refilled every sample: building
+        some 70 KeyValue messages per sample was the costliest part of the step."""
         d = self.law.last
-        items = [("sample", n), ("t_s", rc.fmt(n * self.h_s)), ("design", self.law.design),
-                 ("tau2_branch", d.tau2_branch), ("Q", rc.fmt(d.Q)),
-                 ("delta_Q_pred", rc.fmt(d.delta_Q_pred)), ("adapted", d.adapted),
-                 ("saturated", saturated), ("gains_revision", self.gains_revision)]
-        items += rc.vector_items("eta_err", d.eta_err, rc.DOF_LABELS)
-        items += rc.vector_items("nu_err", d.nu_err, rc.NU_LABELS)
-        items += rc.vector_items("tau", d.tau, rc.TAU_LABELS)
-        items += rc.vector_items("tau_out", tau_out, rc.TAU_LABELS)
-        items += rc.vector_items("U_norm", d.U_norms,
-                                 [str(i + 1) for i in range(len(d.U_norms))])
-        items += rc.vector_items("K_p", np.diag(self.law.gains.K_p), rc.DOF_LABELS)
-        items += rc.vector_items("K_v", np.diag(self.law.gains.K_v), rc.NU_LABELS)
-        return rc.status("adaptive_controller/state", DiagnosticStatus.OK, "", items)
+        gains = self.law.gains
+        fmt = rc.fmt
+        values = [str(n), fmt(n * self.h_s), self.law.design, d.tau2_branch, fmt(d.Q),
+                  fmt(d.delta_Q_pred), str(d.adapted), str(saturated), str(self.gains_revision)]
+        for vector in (d.eta_err, d.nu_err, d.tau, tau_out, d.U_norms, np.diag(gains.K_p),
+                       np.diag(gains.K_v)):
+            values += [fmt(v) for v in vector]
+        msg = self._state_message(len(d.U_norms))
+        for kv, value in zip(msg.values, values):
+            kv.value = value
+        return msg
+
+    def _state_message(self, n_blocks: int) -> DiagnosticStatus:
+        """The state message with its keys, for n_blocks estimate blocks (DAC 15, DAAC 16)."""
+        msg = self._state_msgs.get(n_blocks)
+        if msg is None:
+            keys = ["sample", "t_s", "design", "tau2_branch", "Q", "delta_Q_pred", "adapted",
+                    "saturated", "gains_revision"]
+            for prefix, labels in (("eta_err", rc.DOF_LABELS), ("nu_err", rc.NU_LABELS),
+                                   ("tau", rc.TAU_LABELS), ("tau_out", rc.TAU_LABELS),
+                                   ("U_norm", [str(i + 1) for i in range(n_blocks)]),
+                                   ("K_p", rc.DOF_LABELS), ("K_v", rc.NU_LABELS)):
+                keys += [f"{prefix}[{label}]" for label in labels]
+            msg = self._state_msgs[n_blocks] = rc.status(
+                "adaptive_controller/state", DiagnosticStatus.OK, "", [(key, "") for key in keys])
+        return msg
 
     def _on_watchdog(self) -> None:
         now = self._wall_s()

@@ -177,6 +177,8 @@ def run(args) -> int:
 
 def _run_in_domain(args, out: Path, config_dir: Path, domain: int) -> int:
     import rclpy
+
+    from rov_adaptive_control.ros_params import freeze_startup_objects
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.signals import SignalHandlerOptions
 
@@ -191,6 +193,7 @@ def _run_in_domain(args, out: Path, config_dir: Path, domain: int) -> int:
     rclpy.init(context=context, domain_id=domain,
                signal_handler_options=SignalHandlerOptions.NO)
     monitor = MissionMonitor(args, context=context)
+    freeze_startup_objects()
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(monitor)
     from rov_adaptive_control.recorder_node import MissionTaps

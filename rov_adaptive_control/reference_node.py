@@ -51,6 +51,7 @@ class ReferenceNode(Node):
         self.window_samples = g("window_samples")
         self.path = make_path(g("path"))
         self._cache = {}
+        self._point_cache = {}          # n -> (Transform, Twist) shared by overlapping windows
         self.published = 0
         self.last_n = None
 
@@ -81,9 +82,11 @@ class ReferenceNode(Node):
     def publish_sample(self, n: int) -> None:
         stamp = rc.sample_stamp(n, self.h_s)
         samples = [self.sample(n + k) for k in range(self.window_samples)]
-        for old in [k for k in self._cache if k < n]:
-            del self._cache[old]
-        self.window_pub.publish(rc.references_to_window(stamp, samples, self.h_s, n))
+        for cache in (self._cache, self._point_cache):
+            for old in [k for k in cache if k < n]:
+                del cache[old]
+        self.window_pub.publish(rc.references_to_window(stamp, samples, self.h_s, n,
+                                                        self._point_cache))
         self.ref_pub.publish(rc.reference_to_odometry(stamp, samples[0]))
         self.published += 1
         self.last_n = n

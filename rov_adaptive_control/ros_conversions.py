@@ -42,6 +42,10 @@ class InputError(ValueError):
         self.kind = kind
 
 
+def _finite(*values) -> bool:
+    return all(math.isfinite(v) for v in values)
+
+
 # --- time ---------------------------------------------------------------------------------
 
 def seconds_to_stamp(t_s: float) -> Time:
@@ -83,14 +87,16 @@ def quaternion_msg_to_wxyz(q) -> np.ndarray:
     """[w, x, y, z] of a geometry_msgs/Quaternion, renormalised when | |q| - 1 | <= 0.01;
     InputError for a non-finite, zero or far-from-unit quaternion (a corrupt attitude, not
     rounding, so it is never silently "fixed")."""
-    arr = np.array([q.w, q.x, q.y, q.z], dtype=float)
-    if not np.all(np.isfinite(arr)):
-        raise InputError("non_finite", f"quaternion holds non-finite values {arr.tolist()}")
-    norm = float(np.sqrt(arr @ arr)) if np.all(np.abs(arr) < 1e150) else math.inf
+    w, x, y, z = q.w, q.x, q.y, q.z
+    if not _finite(w, x, y, z):
+        raise InputError("non_finite", f"quaternion holds non-finite values {[w, x, y, z]}")
+    # Python floats: four components are too few for numpy's per-call cost to pay.
+    norm = math.sqrt(w * w + x * x + y * y + z * z) \
+        if max(abs(w), abs(x), abs(y), abs(z)) < 1e150 else math.inf
     if abs(norm - 1.0) > QUATERNION_NORM_TOLERANCE:
         raise InputError("quaternion", f"quaternion norm {norm!r} is not within "
-                         f"{QUATERNION_NORM_TOLERANCE} of 1: {arr.tolist()}")
-    return arr / norm
+                         f"{QUATERNION_NORM_TOLERANCE} of 1: {[w, x, y, z]}")
+    return np.array([w / norm, x / norm, y / norm, z / norm])
 
 
 def set_quaternion_msg(q, phi: float, theta: float, psi: float) -> None:
@@ -202,61 +208,84 @@ def odometry_to_reference(msg: Odometry, h_s: float) -> tuple:
     return n, ReferenceSample(n * h_s, eta_r, J(eta_r) @ v_r, v_r)
 
 
-def references_to_window(stamp: Time, samples, h_s: float, t0_index: int) -> MultiDOFJointTrajectory:
+def references_to_window(stamp: Time, samples, h_s: float, t0_index: int,
+                         cache=None) -> MultiDOFJointTrajectory:
     """/rov/reference/window: one joint (the vehicle); point k is sample t0_index + k.
 
     transforms[0] = eta_r (translation NED m, rotation quaternion of the zyx angles);
     velocities[0] = eta_r_dot in the EARTH frame: linear = (x', y', z') m/s, angular =
     Euler-angle rates (phi', theta', psi') rad/s -- exactly the eta_r_dot the law needs, so no
     frame transformation (and no rounding) happens on the way. time_from_start = (k) h.
+    cache : optional {n: (Transform, Twist)} of sample n, filled here and shared by the
+    windows that overlap (the caller drops old entries; nobody may modify them).
     """
     msg = MultiDOFJointTrajectory()
     msg.header.stamp = stamp
     msg.header.frame_id = WORLD_FRAME
     msg.joint_names = [WINDOW_JOINT]
+    cache = {} if cache is None else cache
+    points = []
     for k, sample in enumerate(samples):
-        point = MultiDOFJointTrajectoryPoint()
-        tf = Transform()
-        tf.translation.x, tf.translation.y, tf.translation.z = (float(v) for v in sample.eta_r[:3])
-        set_quaternion_msg(tf.rotation, *sample.eta_r[3:])
-        vel = Twist()
-        vector6_to_twist(vel, sample.eta_r_dot)
-        point.transforms = [tf]
-        point.velocities = [vel]
+        parts = cache.get(t0_index + k)
+        if parts is None:
+            tf = Transform()
+            tf.translation.x, tf.translation.y, tf.translation.z = \
+                (float(v) for v in sample.eta_r[:3])
+            set_quaternion_msg(tf.rotation, *sample.eta_r[3:])
+            vel = Twist()
+            vector6_to_twist(vel, sample.eta_r_dot)
+            parts = cache[t0_index + k] = (tf, vel)
+        point = MultiDOFJointTrajectoryPoint(transforms=[parts[0]], velocities=[parts[1]])
         dt_ns = int(round(k * h_s * NS_PER_S))
         point.time_from_start.sec = dt_ns // NS_PER_S
         point.time_from_start.nanosec = dt_ns % NS_PER_S
-        msg.points.append(point)
+        points.append(point)
+    msg.points = points
     return msg
 
 
-def window_to_references(msg: MultiDOFJointTrajectory, h_s: float) -> dict:
+def window_to_references(msg: MultiDOFJointTrajectory, h_s: float, cache=None) -> dict:
     """{n: ReferenceSample} of a reference window; t_s = n h; v_r recomputed by the core's
-    ReferenceSample contract (J(eta_r)^-1 eta_r_dot)."""
+    ReferenceSample contract (J(eta_r)^-1 eta_r_dot).
+
+    cache : optional {n: (raw values, ReferenceSample)}, updated in place once the whole
+    window is accepted (the caller drops old entries). Consecutive windows overlap in all but
+    one point and the conversion is the costly part: a point whose raw values equal the
+    cached ones reuses that sample (values that passed the checks before pass them again);
+    a changed point, a re-planned reference, is checked and converted anew."""
     from rov_adaptive_control.kinematics import J_inv
 
     if msg.header.frame_id != WORLD_FRAME:
         raise InputError("frame", f"reference window must be in {WORLD_FRAME}, got "
                          f"{msg.header.frame_id!r}")
     n0 = sample_index(msg.header.stamp, h_s)
-    out = {}
+    h_ns = h_s * NS_PER_S
+    cache = {} if cache is None else cache
+    decoded = []
     for point in msg.points:
         if not (point.transforms and point.velocities):
             raise InputError("structure", "reference window point without transform or "
                              "velocity")
         k_ns = int(point.time_from_start.sec) * NS_PER_S + int(point.time_from_start.nanosec)
-        k = int(round(k_ns / (h_s * NS_PER_S)))
+        k = int(round(k_ns / h_ns))
         tf = point.transforms[0]
-        eta_r = np.empty(6)
-        eta_r[:3] = (tf.translation.x, tf.translation.y, tf.translation.z)
-        eta_r[3:] = quaternion_to_euler(quaternion_msg_to_wxyz(tf.rotation))
-        eta_r_dot = twist_to_vector6(point.velocities[0])
-        if not (np.all(np.isfinite(eta_r[:3])) and np.all(np.isfinite(eta_r_dot))):
+        t, q, v = tf.translation, tf.rotation, point.velocities[0]
+        raw = (t.x, t.y, t.z, q.w, q.x, q.y, q.z, v.linear.x, v.linear.y, v.linear.z,
+               v.angular.x, v.angular.y, v.angular.z)
+        n = n0 + k
+        held = cache.get(n)
+        if held is not None and held[0] == raw:
+            decoded.append((n, held))
+            continue
+        if not _finite(*raw[:3], *raw[7:]):
             raise InputError("non_finite", f"reference window point {k} holds non-finite "
                              "values")
-        n = n0 + k
-        out[n] = ReferenceSample(n * h_s, eta_r, eta_r_dot, J_inv(eta_r) @ eta_r_dot)
-    return out
+        eta_r = np.array([t.x, t.y, t.z, *quaternion_to_euler(quaternion_msg_to_wxyz(q))])
+        eta_r_dot = np.array(raw[7:])
+        decoded.append((n, (raw, ReferenceSample(n * h_s, eta_r, eta_r_dot,
+                                                 J_inv(eta_r) @ eta_r_dot))))
+    cache.update(decoded)
+    return {n: sample for n, (_raw, sample) in decoded}
 
 
 def polyline_to_path(stamp: Time, polyline) -> Path:

@@ -3,6 +3,7 @@
 Every parameter is declared with a ParameterDescriptor: a description that states the unit,
 a FloatingPointRange / IntegerRange where one applies, read_only for structure.
 """
+import gc
 import math
 
 import rclpy
@@ -78,10 +79,21 @@ def check_vector(name: str, values, length, lo: float, hi: float, unit: str):
     return values
 
 
+def freeze_startup_objects() -> None:
+    """Move every object alive after start-up out of the cyclic collector's reach.
+
+    rclpy, numpy and the messages leave some 10^5 long-lived objects; a full collection walks
+    them all and stalls the callback that triggered it by milliseconds, at random samples.
+    Frozen, a collection only walks what the loop allocated since."""
+    gc.collect()
+    gc.freeze()
+
+
 def run_node(node_class, args=None) -> None:
     """main() body of every node, as ros2/demos demo_nodes_py talker does it."""
     rclpy.init(args=args)
     node = node_class()
+    freeze_startup_objects()
     try:
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):

@@ -60,6 +60,51 @@ def test_window_round_trip_gives_the_core_samples():
         np.testing.assert_allclose(back.v_r, sample.v_r, atol=1e-12)
 
 
+def test_windows_built_from_shared_points_equal_fresh_ones():
+    path = make_path("paper_mission")
+    cache = {}
+    for n0 in (5, 6, 7, 9):
+        samples = [path.sample((n0 + k) * H) for k in range(10)]
+        stamp = rc.sample_stamp(n0, H)
+        shared = rc.references_to_window(stamp, samples, H, n0, cache)
+        fresh = rc.references_to_window(stamp, samples, H, n0)
+        assert shared == fresh          # field by field (CDR padding bytes are not defined)
+    assert sorted(cache) == list(range(5, 19))
+
+
+def test_window_cache_reuses_unchanged_points_and_converts_changed_ones():
+    path = make_path("paper_mission")
+    window = lambda n0: rc.references_to_window(  # noqa: E731
+        rc.sample_stamp(n0, H), [path.sample((n0 + k) * H) for k in range(5)], H, n0)
+    cache = {}
+    first = rc.window_to_references(window(20), H, cache)
+    assert sorted(cache) == [20, 21, 22, 23, 24]
+    second = rc.window_to_references(window(21), H, cache)
+    for n in (21, 22, 23, 24):
+        assert second[n] is first[n]                     # the earlier conversion, reused
+    uncached = rc.window_to_references(window(21), H)
+    for n in uncached:
+        np.testing.assert_array_equal(second[n].eta_r, uncached[n].eta_r)
+        np.testing.assert_array_equal(second[n].v_r, uncached[n].v_r)
+    # a re-planned reference: point 22 moves 1 m north; it is converted, not reused
+    replanned = window(21)
+    replanned.points[1].transforms[0].translation.x += 1.0
+    third = rc.window_to_references(replanned, H, cache)
+    assert third[22].eta_r[0] == pytest.approx(uncached[22].eta_r[0] + 1.0, abs=1e-12)
+    assert cache[22][1] is third[22]
+    # a corrupt point that the cache holds (NaN never equals itself) refuses the window
+    # and leaves the cache as it was
+    corrupt = window(21)
+    corrupt.points[2].velocities[0].angular.z = float("nan")
+    with pytest.raises(rc.InputError, match="non-finite"):
+        rc.window_to_references(corrupt, H, cache)
+    assert cache[23][1] is first[23]
+    corrupt.points[2].velocities[0].angular.z = 0.0
+    corrupt.points[3].transforms[0].rotation.w = 2.0
+    with pytest.raises(rc.InputError, match="quaternion"):
+        rc.window_to_references(corrupt, H, cache)
+
+
 def test_status_key_values_read_back_exactly():
     values = np.array([0.1, 1 / 3, -2e-17])
     st = rc.status("x", 0, "", rc.vector_items("v", values, ["a", "b", "c"]) + [("k", 1)])
