@@ -88,11 +88,14 @@ def _make_probe(context):
             self.odom_source_ns = {}
             self.wrench_recv_ns = {}
             self.plant = None
-            self.create_subscription(Clock, "/clock", self._on_clock, qos)
             self.create_subscription(DiagnosticArray, "/diagnostics", self._on_diag, qos)
+            # One reader fewer per sample in the latency runs: the probe shares the 2 cores
+            # with the loop it measures.
             if latency:
                 self.create_subscription(Odometry, "/rov/odometry", self._on_odom, qos)
                 self.create_subscription(WrenchStamped, "/rov/wrench", self._on_wrench, qos)
+            else:
+                self.create_subscription(Clock, "/clock", self._on_clock, qos)
 
         def latest_sample(self) -> int:
             return max(self.clock_recv_ns, default=-1)

@@ -361,7 +361,7 @@ class ControllerNode(Node):
         """InputError "range" when a position or a rate is implausibly large: such values are
         finite but would overflow the regressor (nu_i nu_j) and poison the estimates."""
         p_max, v_max = self._value("max_abs_position_m"), self._value("max_abs_velocity")
-        if np.any(np.abs(position) > p_max) or np.any(np.abs(rates) > v_max):
+        if np.abs(position).max() > p_max or np.abs(rates).max() > v_max:
             raise rc.InputError("range", f"{what} beyond +-{p_max:g} m or +-{v_max:g} m/s, "
                                 "rad/s")
 
@@ -403,8 +403,9 @@ class ControllerNode(Node):
     def _on_window(self, msg: MultiDOFJointTrajectory) -> None:
         try:
             refs = rc.window_to_references(msg, self.h_s, self._window_cache)
-            for sample in refs.values():
-                self._check_ranges(sample.eta_r[:3], sample.eta_r_dot, "reference")
+            for n, sample in refs.items():
+                if self._refs.get(n) is not sample:     # not checked on an earlier window
+                    self._check_ranges(sample.eta_r[:3], sample.eta_r_dot, "reference")
         except (ValueError, IndexError) as exc:
             self._refuse("reference window", exc)
             return
