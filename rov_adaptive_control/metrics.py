@@ -25,6 +25,12 @@ def is_bounded(*arrays) -> bool:
                for a in arrays)
 
 
+def bounded_rows(*arrays) -> np.ndarray:
+    """(N,) bool: is_bounded of row n of every (N, k) array, for each n."""
+    # |NaN| < limit and |inf| < limit are False, so the comparison alone is the test.
+    return np.logical_and.reduce([np.all(np.abs(a) < BOUNDED_LIMIT, axis=1) for a in arrays])
+
+
 def _rms(x: np.ndarray) -> float:
     return float(np.sqrt(np.mean(x * x))) if x.size else float("nan")
 

@@ -11,10 +11,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from rov_adaptive_control.gains import DAAC_BLOCKS, DAC_BLOCKS, make_gains
-from rov_adaptive_control.kinematics import GimbalLockError, J_inv, pose_error
+from rov_adaptive_control.kinematics import GimbalLockError, wrap_angle
 from rov_adaptive_control.laws import DESIGNS, AdaptiveLaw, make_law
-from rov_adaptive_control.metrics import error_norms, is_bounded, summarize
+from rov_adaptive_control.metrics import bounded_rows, error_norms, summarize
 from rov_adaptive_control.reference import make_path
+from rov_adaptive_control.reference.stacked_kinematics import (
+    body_velocities, gimbal_locked, matvec_many)
 from rov_adaptive_control.robust_adaptation import NO_ROBUST, RobustAdaptation
 from rov_plant_sim.parameters import (PAPER_M_LOWER, NoiseParams, PlantParams, VehicleParams,
                                       paper_mass_events)
@@ -22,6 +24,10 @@ from rov_plant_sim.plant import PlantSimulator
 
 # Steady-state window: from this long after the last mass event (the note, 'Metrics').
 STEADY_STATE_DELAY_S = 50.0
+PROGRESS_EVERY = 100
+# Samples per bounded check: a divergent run steps at most this many samples too far
+# (they are dropped). A divisor of PROGRESS_EVERY, so progress sees checked counts.
+CHECK_EVERY = 50
 
 
 @dataclass(frozen=True)
@@ -121,55 +127,90 @@ class SimulationResult:
     mass_event_times_s: tuple
 
 
+def true_state_errors(eta: np.ndarray, nu: np.ndarray, eta_r: np.ndarray,
+                      eta_r_dot: np.ndarray, K_p: np.ndarray) -> tuple:
+    """eta~ (N, 6) (paper eq. (19), angles wrapped), nu~ = nu - v_ref (N, 6) with
+    v_ref = J^-1(eta) (eta_r_dot - K_p eta~) (tracking.py), and (N,) bool where J^-1(eta) is
+    gimbal-locked; from true poses eta (N, 6) NED, velocities nu (N, 6) FRD, references
+    eta_r, eta_r_dot (N, 6) and K_p (6, 6) 1/s.
+
+    Row n has the numbers of pose_error and J_inv at sample n (stacked_kinematics).
+    """
+    eta_err = eta - eta_r
+    eta_err[:, 3:] = wrap_angle(eta_err[:, 3:])
+    v_ref = body_velocities(eta, eta_r_dot - matvec_many(K_p, eta_err))
+    return eta_err, nu - v_ref, gimbal_locked(eta[:, 4])
+
+
+def _first_unbounded(series: dict, references, K_p: np.ndarray, start: int, stop: int) -> int:
+    """Fill eta_err and nu_err of samples [start, stop); the first of them that is unbounded
+    (errors, tau, or J^-1 of the pose undefined), else stop."""
+    rows = slice(start, stop)
+    with np.errstate(all="ignore"):  # rows past a divergence are thrown away, NaN or not
+        eta_err, nu_err, locked = true_state_errors(
+            series["eta"][rows], series["nu"][rows], references.eta_r[rows],
+            references.eta_r_dot[rows], K_p)
+    series["eta_err"][rows], series["nu_err"][rows] = eta_err, nu_err
+    ok = bounded_rows(eta_err, nu_err) & np.all(np.isfinite(series["tau"][rows]), axis=1) \
+        & ~locked
+    return start + int(np.argmin(ok)) if not np.all(ok) else stop
+
+
 def simulate(scenario: Scenario, law: AdaptiveLaw, progress=None) -> SimulationResult:
     """Run the closed loop for scenario.steps samples; stop early once it is unbounded.
 
-    progress : optional callable(n_done, n_total), called every 100 samples.
+    progress : optional callable(n_done, n_total), called every PROGRESS_EVERY samples.
+    The true-state errors are checked every CHECK_EVERY samples in one array pass; the
+    samples a divergent run takes past its first unbounded one are dropped, so the result
+    is that of a check at every sample.
     """
     scenario.validate()
     path = make_path(scenario.path)
     h = scenario.h_s
-    ref = path.sample(0.0)
+    n_total = scenario.steps
+    wall_start = time.perf_counter()
+    references = path.sample_many(np.arange(n_total + 1) * h)
+    ref = references.sample(0)
     plant = PlantSimulator(plant_params(scenario, path), h,
                            ref.eta_r + np.asarray(scenario.initial_offset), seed=scenario.seed)
     law.reset()
-    n_total = scenario.steps
     series = {k: np.full((n_total, w), np.nan) for k, w in
-              (("eta", 6), ("nu", 6), ("eta_r", 6), ("v_r", 6), ("eta_err", 6),
-               ("nu_err", 6), ("tau", 6), ("U_norms", law.n_blocks))}
+              (("eta", 6), ("nu", 6), ("eta_err", 6), ("nu_err", 6), ("tau", 6),
+               ("U_norms", law.n_blocks))}
     branches = []
     diverged_at = None
-    wall_start = time.perf_counter()
     n_done = 0
-    for n in range(n_total):
-        t_n = n * h
-        ref_next = path.sample((n + 1) * h)
-        eta_err = pose_error(plant.eta, ref.eta_r)
+    while n_done < n_total and diverged_at is None:
+        block_end = min(n_done + CHECK_EVERY, n_total)
+        n = n_done
         try:
-            v_ref_true = J_inv(plant.eta) @ (ref.eta_r_dot - law.gains.K_p @ eta_err)
-            eta_m, nu_m = plant.measure()
-            tau = law.step(t_n, eta_m, nu_m, ref, ref_next)
-            row = (plant.eta, plant.nu, ref.eta_r, ref.v_r, eta_err, plant.nu - v_ref_true, tau,
-                   law.last.U_norms)
-            if not (is_bounded(eta_err, row[5]) and np.all(np.isfinite(tau))):
-                raise FloatingPointError(f"unbounded at t = {t_n:g} s")
-            for key, value in zip(series, row):
-                series[key][n] = value
-            branches.append(law.last.tau2_branch)
-            plant.step(tau)
+            for n in range(n_done, block_end):
+                ref_next = references.sample(n + 1)
+                eta_m, nu_m = plant.measure()
+                tau = law.step(n * h, eta_m, nu_m, ref, ref_next)
+                series["eta"][n], series["nu"][n] = plant.eta, plant.nu
+                series["tau"][n], series["U_norms"][n] = tau, law.last.U_norms
+                branches.append(law.last.tau2_branch)
+                plant.step(tau)
+                ref = ref_next
+            n = block_end
         except (GimbalLockError, FloatingPointError, ValueError):
-            diverged_at = t_n
-            break
-        n_done = n + 1
-        ref = ref_next
-        if progress is not None and n_done % 100 == 0:
-            progress(n_done, n_total)
+            pass  # sample n failed; the check below may find an earlier one unbounded
+        n_bounded = _first_unbounded(series, references, law.gains.K_p, n_done, n)
+        if n_bounded < block_end:
+            diverged_at = n_bounded * h
+        if progress is not None and n_bounded > n_done and n_bounded % PROGRESS_EVERY == 0:
+            progress(n_bounded, n_total)
+        n_done = n_bounded
     wall = time.perf_counter() - wall_start
     if progress is not None:
         progress(n_done, n_total)
 
     t = np.arange(n_done) * h
     kept = {k: v[:n_done] for k, v in series.items()}
+    kept["eta_r"], kept["v_r"] = (np.array(a[:n_done]) for a in (references.eta_r,
+                                                                  references.v_r))
+    branches = branches[:n_done]
     norms = error_norms(kept["eta_err"], kept["nu_err"], kept["nu"] - kept["v_r"])
     metrics = {
         "design": law.design,

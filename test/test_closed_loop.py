@@ -2,10 +2,14 @@
 import numpy as np
 import pytest
 
+from rov_adaptive_control.kinematics import GimbalLockError, J_inv, pose_error
+from rov_adaptive_control.metrics import is_bounded
+from rov_adaptive_control.reference import make_path
 from rov_adaptive_control.regressor import true_blocks
-from rov_adaptive_control.simulation import ControllerConfig, Scenario, simulate
+from rov_adaptive_control.simulation import ControllerConfig, Scenario, plant_params, simulate
 from rov_plant_sim.dynamics import RigidBody
 from rov_plant_sim.parameters import VehicleParams
+from rov_plant_sim.plant import PlantSimulator
 
 PAPER_MISSION = Scenario()
 pytestmark = pytest.mark.timeout(600)
@@ -75,3 +79,69 @@ def test_dac_errors_shrink_as_h_shrinks(dac_paper_runs):
         rms[h] = simulate(scenario, ControllerConfig("DAC").build(h)).metrics["rms_pos_m"]
     rms[0.05] = dac_paper_runs[False].metrics["rms_pos_m"]
     assert rms[0.2] > rms[0.1] > rms[0.05]
+
+
+def per_sample_run(scenario: Scenario, law) -> dict:
+    """The closed loop with every quantity computed sample by sample from path.sample,
+    pose_error and J_inv, and the bounded check at every sample: simulate()'s oracle."""
+    path = make_path(scenario.path)
+    h = scenario.h_s
+    ref = path.sample(0.0)
+    plant = PlantSimulator(plant_params(scenario, path), h,
+                           ref.eta_r + np.asarray(scenario.initial_offset), seed=scenario.seed)
+    law.reset()
+    rows, diverged_at = [], None
+    for n in range(scenario.steps):
+        ref_next = path.sample((n + 1) * h)
+        eta_err = pose_error(plant.eta, ref.eta_r)
+        try:
+            v_ref = J_inv(plant.eta) @ (ref.eta_r_dot - law.gains.K_p @ eta_err)
+            tau = law.step(n * h, *plant.measure(), ref, ref_next)
+            row = (plant.eta, plant.nu, ref.eta_r, ref.v_r, eta_err, plant.nu - v_ref, tau,
+                   law.last.U_norms, law.last.tau2_branch)
+            if not (is_bounded(eta_err, row[5]) and np.all(np.isfinite(tau))):
+                raise FloatingPointError
+            plant.step(tau)
+        except (GimbalLockError, FloatingPointError, ValueError):
+            diverged_at = n * h
+            break
+        rows.append(row)
+        ref = ref_next
+    names = ("eta", "nu", "eta_r", "v_r", "eta_err", "nu_err", "tau", "U_norms")
+    out = {k: np.array([r[i] for r in rows]).reshape(len(rows), -1)
+           for i, k in enumerate(names)}
+    out.update(tau2_branch=[r[-1] for r in rows], diverged_at_s=diverged_at)
+    return out
+
+
+ORACLE_CASES = {
+    "DAC noise": (Scenario(duration_s=60.0, noise=True, seed=2), ControllerConfig("DAC")),
+    "DAAC offset helix": (Scenario(path="helix", duration_s=30.0, noise=True,
+                                   initial_offset=(1.0, -1.0, 0.5, 0.1, -0.1, 3.0)),
+                          ControllerConfig("DAAC")),
+    "lawnmower": (Scenario(path="lawnmower", duration_s=30.0), ControllerConfig("DAC")),
+    # Unbounded errors at h = 0.05 s, a failing step at h = 0.5 s (the sweep's worst).
+    "divergent K_p": (Scenario(duration_s=60.0),
+                      ControllerConfig("DAC", K_p=np.full(6, 2.5 / 0.05),
+                                       enforce_sampling_conditions=False)),
+    "divergent h": (Scenario(duration_s=60.0, h_s=0.5, noise=True),
+                    ControllerConfig("DAC", K_p=np.full(6, 2.5 / 0.5),
+                                     enforce_sampling_conditions=False)),
+}
+
+
+@pytest.mark.parametrize("case", list(ORACLE_CASES))
+def test_simulate_equals_the_per_sample_computation(case):
+    scenario, config = ORACLE_CASES[case]
+    calls = []
+    result = simulate(scenario, config.build(scenario.h_s),
+                      progress=lambda done, total: calls.append(done))
+    expected = per_sample_run(scenario, config.build(scenario.h_s))
+    for key in ("eta", "nu", "eta_r", "v_r", "eta_err", "nu_err", "tau", "U_norms"):
+        np.testing.assert_array_equal(getattr(result, key), expected[key], err_msg=key)
+    assert result.tau2_branch == expected["tau2_branch"]
+    assert result.metrics["diverged_at_s"] == expected["diverged_at_s"]
+    assert result.metrics["steps"] == len(result.t_s) == len(expected["eta"])
+    assert calls == list(range(100, len(result.t_s) + 1, 100)) + [len(result.t_s)]
+    if case.startswith("divergent"):
+        assert not result.metrics["bounded"]

@@ -5,11 +5,13 @@ import math
 import numpy as np
 import pytest
 
-from rov_adaptive_control.kinematics import J
+from rov_adaptive_control.kinematics import GimbalLockError, J
 from rov_adaptive_control.reference import (
     Helix, HelixParams, LawnmowerParams, LawnmowerSurvey, PaperMission, PaperMissionParams,
     ReferencePath, make_path)
-from rov_adaptive_control.reference.timing import ramp_time_at_distance
+from rov_adaptive_control.reference.timing import (
+    ramp_distance, ramp_distance_many, ramp_speed, ramp_speed_many, ramp_time_at_distance,
+    smoothstep, smoothstep_derivative, smoothstep_derivative_many, smoothstep_many)
 
 FD_STEP_S = 1e-5
 # Central differences with a 1e-5 s step: truncation ~ h^2 |eta'''| and rounding
@@ -309,3 +311,86 @@ def test_validation_names_field_and_value(params_class, field, value):
 def test_default_parameters_are_valid():
     for params in (PaperMissionParams(), HelixParams(), LawnmowerParams()):
         params.validate()
+
+
+def boundary_times(path: ReferencePath, t_end_s: float) -> np.ndarray:
+    """Where the path switches formula: segment and dive joints, mass events, the end of the
+    ramp, phase boundaries; each with its floating-point neighbours."""
+    if isinstance(path, PaperMission):
+        p = path.params
+        dives = [d + offset for d in path._dive_starts_m()
+                 for offset in (0.0, p.dive_ramp_m, p.dive_ramp_m + p.dive_level_m,
+                                2.0 * p.dive_ramp_m + p.dive_level_m)]
+        laps = math.ceil(p.U_mps * t_end_s / path.lap_length_m) + 1
+        joints = mission_joint_times_s(path, t_end_s) + [
+            ramp_time_at_distance(k * path.lap_length_m + d, p.U_mps, p.T_r_s)
+            for k in range(laps) for d in dives] + list(path.mass_event_times_s)
+    elif isinstance(path, LawnmowerSurvey):
+        joints = list(path.phase_boundaries_s)
+    else:
+        joints = []
+    joints = np.array(joints + [0.0, path.params.T_r_s if hasattr(path.params, "T_r_s")
+                                else 0.0])
+    return np.concatenate([joints, np.nextafter(joints, -np.inf), np.nextafter(joints, np.inf)])
+
+
+@pytest.mark.parametrize("name", ["paper_mission", "helix", "lawnmower"])
+def test_sample_many_is_sample_at_every_time(name):
+    path = make_path(name)
+    t_end = 700.0
+    times = np.concatenate([np.arange(int(t_end / 0.05) + 1) * 0.05,
+                            np.random.default_rng(4).uniform(-5.0, t_end, 2000),
+                            boundary_times(path, t_end), [-1.0]])
+    table = path.sample_many(times)
+    assert len(table) == len(times)
+    for n, t_s in enumerate(times.tolist()):
+        expected, row = path.sample(t_s), table.sample(n)
+        assert row.t_s == expected.t_s == t_s
+        for field in ("eta_r", "eta_r_dot", "v_r"):
+            # Bit for bit: simulate() runs on the table, the ROS reference node on sample.
+            np.testing.assert_array_equal(getattr(row, field), getattr(expected, field),
+                                          err_msg=f"{name} {field} at t = {t_s!r} s")
+
+
+def test_reference_table_is_read_only():
+    table = Helix().sample_many([0.0, 1.0])
+    for array in (table.t_s, table.eta_r, table.eta_r_dot, table.v_r, table.sample(1).v_r):
+        with pytest.raises(ValueError):
+            array[0] = 1.0
+
+
+class _Vertical(ReferencePath):
+    """Pitch up to +pi/2 at t = 1 s: J^-1 is undefined there."""
+
+    def _pose_and_rate(self, t_s):
+        return np.array([0.0, 0.0, 0.0, 0.0, 0.5 * math.pi * t_s, 0.0]), np.zeros(6)
+
+    def _poses_and_rates(self, t_s):
+        eta = np.zeros((len(t_s), 6))
+        eta[:, 4] = 0.5 * math.pi * t_s
+        return eta, np.zeros((len(t_s), 6))
+
+    def polyline(self, ds_m):
+        return np.zeros((1, 6))
+
+
+def test_sample_many_refuses_gimbal_lock_like_sample():
+    path = _Vertical()
+    path.sample_many([0.0, 0.5])
+    with pytest.raises(GimbalLockError):
+        path.sample(1.0)
+    with pytest.raises(GimbalLockError, match="t = 1.0 s"):
+        path.sample_many([0.0, 0.5, 1.0])
+
+
+def test_timing_laws_many_are_the_scalar_laws():
+    rng = np.random.default_rng(5)
+    t = np.concatenate([rng.uniform(-2.0, 30.0, 3000), [0.0, 10.0, np.nextafter(10.0, 0.0),
+                                                        np.nan]])
+    x = np.concatenate([rng.uniform(-0.5, 1.5, 3000), [0.0, 1.0, -0.0, 5e-324, np.nan]])
+    for many, scalar, args in ((ramp_distance_many, ramp_distance, (t, 1.3, 10.0)),
+                               (ramp_speed_many, ramp_speed, (t, 1.3, 10.0)),
+                               (smoothstep_many, smoothstep, (x,)),
+                               (smoothstep_derivative_many, smoothstep_derivative, (x,))):
+        expected = [scalar(v, *args[1:]) for v in args[0].tolist()]
+        np.testing.assert_array_equal(many(*args), expected, err_msg=many.__name__)

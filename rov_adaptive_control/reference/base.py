@@ -6,7 +6,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rov_adaptive_control.kinematics import J_inv
+from rov_adaptive_control.kinematics import GimbalLockError, J_inv
+from rov_adaptive_control.reference.stacked_kinematics import body_velocities, gimbal_locked
 
 
 @dataclass(frozen=True)
@@ -28,6 +29,31 @@ class ReferenceSample:
             getattr(self, name).setflags(write=False)
 
 
+@dataclass(frozen=True)
+class ReferenceTable:
+    """ReferencePath.sample at each of the times t_s (N,), s, as read-only arrays.
+
+    eta_r, eta_r_dot, v_r : (N, 6), rows as in ReferenceSample. A run's whole reference,
+    computed at once instead of sample by sample.
+    """
+    t_s: np.ndarray
+    eta_r: np.ndarray
+    eta_r_dot: np.ndarray
+    v_r: np.ndarray
+
+    def __post_init__(self):
+        for name in ("t_s", "eta_r", "eta_r_dot", "v_r"):
+            getattr(self, name).setflags(write=False)
+
+    def __len__(self) -> int:
+        return self.t_s.shape[0]
+
+    def sample(self, n: int) -> ReferenceSample:
+        """Row n as the ReferenceSample that ReferencePath.sample(t_s[n]) returns."""
+        return ReferenceSample(float(self.t_s[n]), self.eta_r[n], self.eta_r_dot[n],
+                               self.v_r[n])
+
+
 class ReferencePath(abc.ABC):
     """A reference eta_r(t) with analytic eta_r_dot(t); t in s from the start of the run."""
 
@@ -40,9 +66,27 @@ class ReferencePath(abc.ABC):
         eta_r, eta_r_dot = self._pose_and_rate(float(t_s))
         return ReferenceSample(float(t_s), eta_r, eta_r_dot, J_inv(eta_r) @ eta_r_dot)
 
+    def sample_many(self, t_s) -> ReferenceTable:
+        """sample at each of the times t_s (N,), s: the same numbers, element for element.
+
+        Raises kinematics.GimbalLockError if theta_r is near +-pi/2 at any of the times.
+        """
+        t_s = np.array(t_s, dtype=float).reshape(-1)
+        eta_r, eta_r_dot = self._poses_and_rates(t_s)
+        locked = gimbal_locked(eta_r[:, 4])
+        if np.any(locked):
+            raise GimbalLockError(f"theta_r is within the gimbal-lock margin of +-pi/2 at "
+                                  f"t = {float(t_s[locked][0])!r} s")
+        return ReferenceTable(t_s, eta_r, eta_r_dot, body_velocities(eta_r, eta_r_dot))
+
     @abc.abstractmethod
     def _pose_and_rate(self, t_s: float) -> tuple:
         """eta_r (6,) and eta_r_dot (6,) at t_s, NED, m, rad, m/s, rad/s."""
+
+    @abc.abstractmethod
+    def _poses_and_rates(self, t_s: np.ndarray) -> tuple:
+        """eta_r (N, 6) and eta_r_dot (N, 6) at the times t_s (N,): row n equal to
+        _pose_and_rate(t_s[n]) bit for bit."""
 
     @property
     def mass_event_times_s(self) -> tuple:

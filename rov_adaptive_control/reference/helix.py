@@ -10,6 +10,7 @@ import numpy as np
 
 from rov_adaptive_control.reference.base import require_finite, require_positive
 from rov_adaptive_control.reference.ramped import RampedPath
+from rov_adaptive_control.reference.stacked_kinematics import scalar_map
 
 
 @dataclass(frozen=True)
@@ -63,6 +64,22 @@ class Helix(RampedPath):
                         0.0, 0.0, psi])
         d_eta = np.array([math.cos(psi), math.sin(psi), p.descent_per_turn_m / self.turn_length_m,
                           0.0, 0.0, 1.0 / p.radius_m])
+        return eta, d_eta
+
+    def _poses_at(self, s_m: np.ndarray) -> tuple:
+        """_pose_at at every distance of s_m (N,): (N, 6) each, the same operations."""
+        p = self.params
+        psi = p.psi0_rad + s_m / p.radius_m
+        cos_psi, sin_psi = scalar_map(math.cos, psi), scalar_map(math.sin, psi)
+        eta = np.zeros((s_m.shape[0], 6))
+        eta[:, 0] = p.centre_x_m + p.radius_m * sin_psi
+        eta[:, 1] = p.centre_y_m - p.radius_m * cos_psi
+        eta[:, 2] = p.z0_m + p.descent_per_turn_m * s_m / self.turn_length_m
+        eta[:, 5] = psi
+        d_eta = np.zeros((s_m.shape[0], 6))
+        d_eta[:, 0], d_eta[:, 1] = cos_psi, sin_psi
+        d_eta[:, 2] = p.descent_per_turn_m / self.turn_length_m
+        d_eta[:, 5] = 1.0 / p.radius_m
         return eta, d_eta
 
     @property

@@ -12,7 +12,8 @@ import numpy as np
 from rov_adaptive_control.kinematics import wrap_angle
 from rov_adaptive_control.reference.base import (
     ReferencePath, check_spacing, require, require_positive)
-from rov_adaptive_control.reference.timing import smoothstep, smoothstep_derivative
+from rov_adaptive_control.reference.timing import (
+    smoothstep, smoothstep_derivative, smoothstep_derivative_many, smoothstep_many)
 
 # A leg shorter than this horizontally (e.g. a pure dive) has no heading of its own.
 _VERTICAL_LEG_M = 1e-9
@@ -102,6 +103,14 @@ class LawnmowerSurvey(ReferencePath):
         x = (t_s - t_start) / duration_s
         return (eta_start + eta_delta * smoothstep(x),
                 eta_delta * (smoothstep_derivative(x) / duration_s))
+
+    def _poses_and_rates(self, t_s: np.ndarray) -> tuple:
+        index = np.maximum(np.searchsorted(self._starts, t_s, side="right") - 1, 0)
+        t_start, duration_s, eta_start, eta_delta = (
+            np.array(column)[index] for column in zip(*self._phases))
+        x = (t_s - t_start) / duration_s
+        return (eta_start + eta_delta * smoothstep_many(x)[:, None],
+                eta_delta * (smoothstep_derivative_many(x) / duration_s)[:, None])
 
     def polyline(self, ds_m: float) -> np.ndarray:
         """eta_r (N, 6), NED, along the whole survey, at equal 3-D steps <= ds_m (m) per leg.

@@ -12,8 +12,10 @@ import numpy as np
 from rov_adaptive_control.reference.base import (
     is_finite_number, require, require_nonnegative, require_positive)
 from rov_adaptive_control.reference.ramped import RampedPath
+from rov_adaptive_control.reference.stacked_kinematics import scalar_map
 from rov_adaptive_control.reference.timing import (
-    ramp_time_at_distance, smoothstep, smoothstep_derivative)
+    ramp_time_at_distance, smoothstep, smoothstep_derivative, smoothstep_derivative_many,
+    smoothstep_many)
 
 
 @dataclass(frozen=True)
@@ -128,6 +130,34 @@ class PaperMission(RampedPath):
             eta[2] += (p.z_floor_m - p.z0_m) * (smoothstep(down) - smoothstep(up))
             d_eta[2] += ((p.z_floor_m - p.z0_m) / p.dive_ramp_m
                          * (smoothstep_derivative(down) - smoothstep_derivative(up)))
+        return eta, d_eta
+
+    def _poses_at(self, s_m: np.ndarray) -> tuple:
+        """_pose_at at every distance of s_m (N,): (N, 6) each, by the same operations on
+        each segment's row."""
+        p = self.params
+        lap, sigma = np.divmod(s_m, self.lap_length_m)
+        index = np.searchsorted(self._starts, sigma, side="right") - 1
+        sigma0, point, psi0, is_arc = (np.array(column) for column in zip(*self._segments))
+        arc, psi0, point = is_arc[index], psi0[index], point[index]
+        along = sigma - sigma0[index]
+        psi = np.where(arc, psi0 + along / p.R_m, psi0)
+        cos_psi, sin_psi = scalar_map(math.cos, psi), scalar_map(math.sin, psi)
+        centre_x = point[:, 0] + p.R_m * -scalar_map(math.sin, psi0)
+        centre_y = point[:, 1] + p.R_m * scalar_map(math.cos, psi0)
+        eta, d_eta = np.zeros((s_m.shape[0], 6)), np.zeros((s_m.shape[0], 6))
+        eta[:, 0] = np.where(arc, centre_x + p.R_m * sin_psi, point[:, 0] + along * cos_psi)
+        eta[:, 1] = np.where(arc, centre_y + p.R_m * -cos_psi, point[:, 1] + along * sin_psi)
+        d_eta[:, 5] = np.where(arc, 1.0 / p.R_m, 0.0)
+        d_eta[:, 0], d_eta[:, 1] = cos_psi, sin_psi
+        eta[:, 5] = psi + 2.0 * math.pi * lap
+        eta[:, 2] = p.z0_m
+        for dive_start in self._dive_starts_m():
+            down = (sigma - dive_start) / p.dive_ramp_m
+            up = (sigma - dive_start - p.dive_ramp_m - p.dive_level_m) / p.dive_ramp_m
+            eta[:, 2] += (p.z_floor_m - p.z0_m) * (smoothstep_many(down) - smoothstep_many(up))
+            d_eta[:, 2] += ((p.z_floor_m - p.z0_m) / p.dive_ramp_m
+                            * (smoothstep_derivative_many(down) - smoothstep_derivative_many(up)))
         return eta, d_eta
 
     @property

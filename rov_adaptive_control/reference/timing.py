@@ -2,7 +2,11 @@
 
 The along-path distance s(t) and the quintic smoothstep S(x) are the ones of
 ../shared/notes/paper-reading.md, 'The "paper mission" scenario'. Times in s, distances in m.
+Each law has a scalar form and an array form (..._many) that gives the same numbers.
 """
+import numpy as np
+
+from rov_adaptive_control.reference.stacked_kinematics import scalar_map
 
 
 def ramp_distance(t_s: float, U_mps: float, T_r_s: float) -> float:
@@ -65,3 +69,52 @@ def smoothstep_derivative(x: float) -> float:
     # Clipping is exact here: the polynomial vanishes at both ends of [0, 1].
     x = _unit_interval(x)
     return 30.0 * x ** 2 * (1.0 - x) ** 2
+
+
+def ramp_distance_many(t_s: np.ndarray, U_mps: float, T_r_s: float) -> np.ndarray:
+    """ramp_distance at every time of t_s (N,), m: equal to it element by element.
+
+    After the ramp the formula is +, -, * only, identical in numpy; on it (a few samples)
+    the scalar law itself runs, since numpy's power may round x^3 differently from libm.
+    """
+    t_s = np.asarray(t_s, dtype=float)
+    out = 0.5 * U_mps * T_r_s + U_mps * (t_s - T_r_s)
+    ramp = t_s < T_r_s
+    out[ramp] = [ramp_distance(t, U_mps, T_r_s) for t in t_s[ramp].tolist()]
+    return out
+
+
+def ramp_speed_many(t_s: np.ndarray, U_mps: float, T_r_s: float) -> np.ndarray:
+    """ramp_speed at every time of t_s (N,), m/s: equal to it element by element."""
+    t_s = np.asarray(t_s, dtype=float)
+    out = np.full(t_s.shape, float(U_mps))
+    ramp = t_s < T_r_s
+    out[ramp] = [ramp_speed(t, U_mps, T_r_s) for t in t_s[ramp].tolist()]
+    return out
+
+
+def _inside_unit_interval(x: np.ndarray) -> np.ndarray:
+    # NaN counts as inside, so that the scalar law gives it its NaN.
+    return ~((x <= 0.0) | (x >= 1.0))
+
+
+def smoothstep_many(x: np.ndarray) -> np.ndarray:
+    """smoothstep at every element of x (N,): equal to it element by element.
+
+    Clipped, S is exactly 0 below the interval and exactly 1 above it (1 (10 - 15 + 6));
+    inside, the scalar law runs (libm's power, see ramp_distance_many).
+    """
+    x = np.asarray(x, dtype=float)
+    out = np.where(x >= 1.0, 1.0, 0.0)
+    inside = _inside_unit_interval(x)
+    out[inside] = scalar_map(smoothstep, x[inside])
+    return out
+
+
+def smoothstep_derivative_many(x: np.ndarray) -> np.ndarray:
+    """smoothstep_derivative at every element of x (N,): exactly 0 outside (0, 1)."""
+    x = np.asarray(x, dtype=float)
+    out = np.zeros(x.shape)
+    inside = _inside_unit_interval(x)
+    out[inside] = scalar_map(smoothstep_derivative, x[inside])
+    return out
