@@ -13,7 +13,7 @@ import numpy as np
 
 # T(phi, theta) has 1/cos(theta); closer than this to +-pi/2 it is refused, not evaluated.
 GIMBAL_LOCK_MARGIN_RAD = 1e-3
-_MIN_COS_THETA = math.sin(GIMBAL_LOCK_MARGIN_RAD)
+MIN_COS_THETA = math.sin(GIMBAL_LOCK_MARGIN_RAD)  # refused where |cos(theta)| < this
 _TWO_PI = 2.0 * math.pi
 
 
@@ -21,11 +21,17 @@ class GimbalLockError(ValueError):
     """Raised when theta is within GIMBAL_LOCK_MARGIN_RAD of +-pi/2, where T is singular."""
 
 
+def gimbal_lock_error(theta: float) -> GimbalLockError:
+    """The refusal of T(phi, theta) at theta (rad, a Python float), as J, J^-1 and the
+    compiled laws (compiled_laws.py) raise it."""
+    return GimbalLockError(
+        f"theta = {theta!r} rad is within {GIMBAL_LOCK_MARGIN_RAD} rad of +-pi/2: "
+        "the Euler-angle rate matrix T(phi, theta) is singular there")
+
+
 def _check_theta(theta: float) -> None:
-    if not math.isfinite(theta) or abs(math.cos(theta)) < _MIN_COS_THETA:
-        raise GimbalLockError(
-            f"theta = {theta!r} rad is within {GIMBAL_LOCK_MARGIN_RAD} rad of +-pi/2: "
-            "the Euler-angle rate matrix T(phi, theta) is singular there")
+    if not math.isfinite(theta) or abs(math.cos(theta)) < MIN_COS_THETA:
+        raise gimbal_lock_error(theta)
 
 
 def skew(x: np.ndarray) -> np.ndarray:

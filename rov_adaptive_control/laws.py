@@ -2,14 +2,18 @@
 
 DAC (Design I): the direct discrete-time speed-gradient law, paper eqs. (19)-(47).
 DAAC (Design II): the digitalised analog speed-gradient law, paper eqs. (48)-(52).
-Both read as ../shared/notes/paper-reading.md fixes them.
+Both read as ../shared/notes/paper-reading.md fixes them. Each step runs in one call of
+compiled_laws' numba kernel when it is enabled, else on the numpy path below; both give the
+same numbers to rounding.
 """
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
 
 import numpy as np
 
+from rov_adaptive_control import compiled_laws
 from rov_adaptive_control.gains import DAAC_BLOCKS, DAC_BLOCKS, AdaptiveGains
+from rov_adaptive_control.kinematics import MIN_COS_THETA, gimbal_lock_error
 from rov_adaptive_control.robust_adaptation import NO_ROBUST
 from rov_adaptive_control.regressor import MASKS, N_BLOCKS, phi, phi_gradient, regressor_vectors
 from rov_adaptive_control.tracking import tracking_errors
@@ -42,8 +46,8 @@ class StepDiagnostics:
 
 
 def _masks(n_blocks: int) -> np.ndarray:
-    if n_blocks == N_BLOCKS:
-        return MASKS
+    """The known structure (n_blocks, 6, 6): MASKS, then all ones; a writable copy, which is
+    what the kernels take."""
     return np.concatenate([MASKS, np.ones((n_blocks - N_BLOCKS, 6, 6))])
 
 
@@ -55,6 +59,8 @@ class AdaptiveLaw(ABC):
 
     def __init__(self, gains: AdaptiveGains, U0=None, robust=None):
         self._masks = _masks(self.n_blocks)
+        if compiled_laws.ENABLED:
+            compiled_laws.warm_up()  # so that the first sample does not load or compile it
         # Robust modifications of the update (robust_adaptation.py); off = the paper's law.
         self.robust = NO_ROBUST if robust is None else robust
         self.robust.validate(gains.h_s)
@@ -82,6 +88,9 @@ class AdaptiveLaw(ABC):
         alphas = gains.Gamma[:, 0, 0]
         scalar = np.array_equal(gains.Gamma, alphas[:, None, None] * np.eye(6))
         self._gamma_scalars = alphas[:, None, None].copy() if scalar else None
+        # The kernels' copies: writable (a read-only array is another numba type).
+        self._Gamma = np.array(gains.Gamma)
+        self._alphas = alphas.copy()
 
     def reset(self) -> None:
         """Restart from U0 (default: initial_estimates for the current gains), no history."""
@@ -119,6 +128,38 @@ class AdaptiveLaw(ABC):
         if U_before is not None:
             self.U = self.robust.apply(U_before, self.U, self._U_initial, self._masks, nu_err,
                                        self.gains.h_s)
+
+    def _kernel_inputs(self, eta_m, nu_m, ref_n, ref_n1):
+        """The kernels' inputs (6, 6): rows eta_m, nu_m, eta_r,n, eta_r_dot,n, eta_r,n+1,
+        eta_r_dot,n+1, as one new writable float64 array (the references' arrays are
+        read-only, another numba type). None for the numpy path: compiled_laws disabled (read
+        at each step), or an input or U of another shape or type than the kernels take, which
+        the numpy path refuses (or broadcasts) as it always has, where a kernel would read
+        out of bounds."""
+        U = self.U
+        if not (compiled_laws.ENABLED and type(U) is np.ndarray and U.dtype == np.float64
+                and U.shape == self._masks.shape):
+            return None
+        try:
+            inputs = np.array((eta_m, nu_m, ref_n.eta_r, ref_n.eta_r_dot, ref_n1.eta_r,
+                               ref_n1.eta_r_dot), dtype=float)
+        except (TypeError, ValueError):
+            return None
+        return inputs if inputs.shape == (6, 6) else None
+
+    def _kernel_update_target(self, adapted: bool) -> np.ndarray:
+        """Where a kernel writes U_(n+1): U itself, or a scratch array when the robust
+        modifications follow the paper's update (they need U_n as well)."""
+        return np.empty_like(self.U) if adapted and self.robust.active else self.U
+
+    def _after_kernel_update(self, U_next, nu_err, U_norms) -> np.ndarray:
+        """The robust modifications after a kernel's raw update into a scratch U_next, as
+        _adapt applies them; returns the U_norms of the final U."""
+        if U_next is self.U:
+            return U_norms
+        self.U = self.robust.apply(self.U, U_next, self._U_initial, self._masks, nu_err,
+                                   self.gains.h_s)
+        return self.U_norms
 
     def _errors_and_regressor(self, eta_m, nu_m, ref_n, ref_n1) -> tuple:
         """The sample's tracking errors (19)-(20) and regressor vectors, both designs' input."""
@@ -165,6 +206,11 @@ class DAC(AdaptiveLaw):
         A_p = self._pose_contraction
         self._eta_decay = A_p.T @ A_p - np.eye(6)
         self._nu_decay = contraction.T @ contraction - np.eye(6)
+        # The kernel's stack, rows in compiled_laws' order.
+        self._constants = np.stack([
+            gains.K_p, gains.K_v, gains.M_lower, contraction, A_p, self._M_lower_over_h,
+            self._h_M_lower_inv, self._gradient_of_e, self._b_bar_map, self._eta_decay,
+            self._nu_decay])
 
     def tau2_bar(self, b_bar: np.ndarray, c_bar: float) -> tuple:
         """(tau2_bar (6,), branch): eq. (32) with the minimum-norm root, else eq. (46).
@@ -192,6 +238,31 @@ class DAC(AdaptiveLaw):
                 + self._h_M_lower_inv @ (tau2 + p_bar - r_hat))
 
     def step(self, t_s, eta_m, nu_m, ref_n, ref_n1):
+        inputs = self._kernel_inputs(eta_m, nu_m, ref_n, ref_n1)
+        history = self._previous
+        if inputs is None or (history is not None and history[1].shape != (6,)):
+            return self._step_numpy(t_s, eta_m, nu_m, ref_n, ref_n1)
+        adapted = history is not None  # no nu_m,-1 and tau_-1 at n = 0
+        nu_prev, tau_prev = history if adapted else (inputs[1], inputs[1])  # unread then
+        tau, eta_err, nu_err, nu_kept = np.empty(6), np.empty(6), np.empty(6), np.empty(6)
+        U_norms, scalars = np.empty(self.n_blocks), np.empty(3)
+        U_next = self._kernel_update_target(adapted)
+        code = compiled_laws.dac_step(
+            inputs, self.gains.h_s, self.gains.tau2_rule == "vertex", self._constants,
+            self._Gamma, self._alphas, self._gamma_scalars is not None, self._masks,
+            MIN_COS_THETA, self.U, U_next, adapted, nu_prev, tau_prev, tau, eta_err, nu_err,
+            U_norms, nu_kept, scalars)
+        if code < 0:
+            raise gimbal_lock_error(float(scalars[compiled_laws.THETA]))
+        U_norms = self._after_kernel_update(U_next, nu_err, U_norms)
+        self._previous = (nu_kept, tau.copy())
+        Q, delta_Q, _ = scalars.tolist()
+        self.last = StepDiagnostics(t_s, eta_err, nu_err, tau, Q, delta_Q,
+                                    compiled_laws.BRANCHES[code], U_norms, adapted)
+        return tau
+
+    def _step_numpy(self, t_s, eta_m, nu_m, ref_n, ref_n1):
+        """step on numpy alone: without numba, and for inputs the kernel does not take."""
         g = self.gains
         h = g.h_s
         eta_m, nu_m, err, x = self._errors_and_regressor(eta_m, nu_m, ref_n, ref_n1)
@@ -232,6 +303,11 @@ class DAAC(AdaptiveLaw):
         U[N_BLOCKS] = self.gains.M_lower
         return U
 
+    def set_gains(self, gains: AdaptiveGains) -> None:
+        super().set_gains(gains)
+        # The kernel's stack, rows in compiled_laws' order.
+        self._constants = np.stack([gains.K_p, gains.K_v, gains.M_lower])
+
     def speed_gradient(self, x, d, nu_err) -> np.ndarray:
         """dQ'/dU_i (16, 6, 6): nu~ x_i^T (masked) and nu~ d^T for U_16 (the note, (50)/(52))."""
         out = np.empty((self.n_blocks, 6, 6))
@@ -240,6 +316,26 @@ class DAAC(AdaptiveLaw):
         return out
 
     def step(self, t_s, eta_m, nu_m, ref_n, ref_n1):
+        inputs = self._kernel_inputs(eta_m, nu_m, ref_n, ref_n1)
+        if inputs is None:
+            return self._step_numpy(t_s, eta_m, nu_m, ref_n, ref_n1)
+        tau, eta_err, nu_err = np.empty(6), np.empty(6), np.empty(6)
+        U_norms, scalars = np.empty(self.n_blocks), np.empty(3)
+        U_next = self._kernel_update_target(True)
+        code = compiled_laws.daac_step(
+            inputs, self.gains.h_s, self._constants, self._Gamma, self._alphas,
+            self._gamma_scalars is not None, self._masks, MIN_COS_THETA, self.U, U_next, tau,
+            eta_err, nu_err, U_norms, scalars)
+        if code < 0:
+            raise gimbal_lock_error(float(scalars[compiled_laws.THETA]))
+        U_norms = self._after_kernel_update(U_next, nu_err, U_norms)
+        Q, delta_Q, _ = scalars.tolist()
+        self.last = StepDiagnostics(t_s, eta_err, nu_err, tau, Q, delta_Q, "none", U_norms,
+                                    True)
+        return tau
+
+    def _step_numpy(self, t_s, eta_m, nu_m, ref_n, ref_n1):
+        """step on numpy alone: without numba, and for inputs the kernel does not take."""
         g = self.gains
         h = g.h_s
         _, _, err, x = self._errors_and_regressor(eta_m, nu_m, ref_n, ref_n1)
