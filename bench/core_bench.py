@@ -9,7 +9,8 @@ repeats (the machine is shared: read medians, and the spread as the noise):
   integration_error : the plant's per-sample error of the default 10 substeps against a
     100-substep RK4 reference, from the same state with the same wrench, along the paper
     mission (not timed);
-  pool_speedup : wall time of a Monte Carlo batch on 1 process over that on the pool;
+  pool_speedup : wall time of a Monte Carlo batch on 1 process over that on the started
+    pool, and the first pool batch (workers' start included) on its own;
   memory : resident-set growth during one long offline run.
 Usage: python bench/core_bench.py [--quick] [--repeats R] [--steps N]
 """
@@ -25,7 +26,7 @@ from dataclasses import replace
 import numpy as np
 
 from rov_adaptive_control.experiments import montecarlo
-from rov_adaptive_control.experiments.runner import default_workers, run_all
+from rov_adaptive_control.experiments.runner import default_workers, run_all, shutdown_pool
 from rov_adaptive_control.reference import make_path
 from rov_adaptive_control.simulation import ControllerConfig, Scenario, plant_params, simulate
 from rov_plant_sim import compiled
@@ -152,12 +153,23 @@ def integration_error(duration_s: float) -> dict:
 
 
 def pool_speedup(runs: int, duration_s: float, repeats: int) -> dict:
-    """Monte Carlo batch (DAC and DAAC, noise on, `runs` seeds each): 1 process vs pool."""
+    """Monte Carlo batch (DAC and DAAC, noise on, `runs` seeds each): 1 process vs pool.
+
+    Both arms run the same specs through run_all and are timed over the whole batch. The
+    pool is started, and its workers' first run taken, by a first batch timed on its own
+    (first_pool_batch_s, start-up included), as the warm-up run does for this process;
+    run_all keeps the pool, so the repeats measure a started pool, as a report's later
+    batches run.
+    """
     scenario = Scenario(duration_s=duration_s, noise=True)
     specs = montecarlo.montecarlo_specs(
         scenario, {"DAC": ControllerConfig("DAC"), "DAAC": ControllerConfig("DAAC")},
         range(runs))
     workers = default_workers()
+    shutdown_pool()
+    start = time.perf_counter()
+    run_all(specs, workers)
+    first_batch = time.perf_counter() - start
     serial, pooled = [], []
     for _ in range(repeats):
         for workers_n, sink in ((1, serial), (workers, pooled)):
@@ -165,8 +177,10 @@ def pool_speedup(runs: int, duration_s: float, repeats: int) -> dict:
             run_all(specs, workers_n)
             sink.append(time.perf_counter() - start)
     return {"runs": len(specs), "run_duration_s": duration_s, "workers": workers,
+            "first_pool_batch_s": first_batch,
             "wall_1_process_s": spread(serial), f"wall_{workers}_processes_s": spread(pooled),
-            "speedup": spread(np.asarray(serial) / np.asarray(pooled))}
+            "speedup": spread(np.asarray(serial) / np.asarray(pooled)),
+            "speedup_of_first_pool_batch": float(np.median(serial)) / first_batch}
 
 
 def memory_growth(steps: int) -> dict:

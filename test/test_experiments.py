@@ -1,10 +1,13 @@
 """The experiments' machinery on tiny grids: specs, pool, bounded detection, report."""
+import os
+import signal
+import time
 from dataclasses import replace
 
 import numpy as np
 import pytest
 
-from rov_adaptive_control.experiments import montecarlo, sweep
+from rov_adaptive_control.experiments import montecarlo, runner, sweep
 from rov_adaptive_control.experiments.runner import RunSpec, run_all, run_one
 from rov_adaptive_control.experiments.studies import QUICK_PLAN, study_specs
 from rov_adaptive_control.experiments.tables import aggregate, markdown_table
@@ -36,6 +39,42 @@ def test_pool_gives_the_serial_rows():
     specs = sweep.gain_grid_specs(TINY)
     # assert_equal: NaN (empty steady-state window) equals NaN, the rest exactly.
     np.testing.assert_equal(run_all(specs, workers=2), run_all(specs, workers=1))
+
+
+def test_pool_is_kept_between_batches_and_rows_keep_the_order_of_the_specs():
+    # Lengths from 4 to 40 samples, shortest first: the pool runs them longest first.
+    specs = [RunSpec(Scenario(duration_s=d, h_s=h, noise=True, seed=i), ControllerConfig(),
+                     (("i", i),))
+             for i, (d, h) in enumerate([(0.2, 0.05), (2.0, 0.5), (1.0, 0.05), (2.0, 0.05)])]
+    runner.shutdown_pool()
+    rows = run_all(specs, workers=2)
+    pool = runner._pool
+    assert [r["i"] for r in rows] == [0, 1, 2, 3]
+    np.testing.assert_equal(rows, run_all(specs, workers=1))
+    np.testing.assert_equal(run_all(specs, workers=2), rows)
+    assert runner._pool is pool
+    run_all(specs[:2], workers=3)
+    assert runner._pool is not pool and runner._pool_workers == 3
+    runner.shutdown_pool()
+    assert runner._pool is None
+
+
+def test_a_failing_spec_raises_and_the_kept_pool_still_runs():
+    good = RunSpec(Scenario(duration_s=0.5), ControllerConfig())
+    bad = RunSpec(Scenario(duration_s=0.5), ControllerConfig(design="LQR"))
+    with pytest.raises(ValueError, match="design"):
+        run_all([good, bad, good], workers=2)
+    np.testing.assert_equal(run_all([good, good], workers=2), [run_one(good)] * 2)
+
+
+def test_a_pool_whose_worker_died_is_replaced():
+    spec = RunSpec(Scenario(duration_s=0.5), ControllerConfig())
+    run_all([spec, spec], workers=2)
+    worker = runner._pool.submit(os.getpid).result()
+    os.kill(worker, signal.SIGKILL)
+    time.sleep(0.2)
+    np.testing.assert_equal(run_all([spec, spec], workers=2), [run_one(spec)] * 2)
+    runner.shutdown_pool()
 
 
 def test_seeded_runs_are_reproducible_and_seeds_differ():

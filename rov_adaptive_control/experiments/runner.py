@@ -8,9 +8,13 @@ number of workers, on where they run or on the order in which they finish.
 
 Dask (the optional extra 'dask': dask and distributed) is imported only when a scheduler
 address is given, to run_all or through the dask_scheduler context.
+
+The process pool is started at the first pooled run_all and kept for the next ones (a
+report runs several batches): its workers are forked from this process as it was then.
 """
 import os
 from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
 from contextlib import contextmanager
 from dataclasses import dataclass
 
@@ -89,6 +93,44 @@ def default_workers() -> int:
     return os.cpu_count() or 1
 
 
+# The pool of the last pooled run_all, and its number of workers.
+_pool, _pool_workers = None, 0
+
+
+def shutdown_pool() -> None:
+    """Stop the kept worker processes; the next pooled run_all starts new ones. (At exit
+    concurrent.futures stops them itself.)"""
+    global _pool, _pool_workers
+    if _pool is not None:
+        _pool.shutdown(wait=True, cancel_futures=True)
+    _pool, _pool_workers = None, 0
+
+
+def _executor(workers: int) -> ProcessPoolExecutor:
+    global _pool, _pool_workers
+    if _pool is None or _pool_workers != workers:
+        shutdown_pool()
+        _pool, _pool_workers = ProcessPoolExecutor(max_workers=workers), workers
+    return _pool
+
+
+def _run_on_pool(specs: list, workers: int) -> list:
+    # One spec per task, longest first: run lengths differ by orders of magnitude (h from
+    # 0.02 to 0.5 s, divergent runs stop early), so the batch ends when the last long run
+    # does, and chunks or a short-first order would leave a worker idle meanwhile. A row
+    # is a small dict: the series stay in the worker.
+    order = sorted(range(len(specs)), key=lambda i: -specs[i].scenario.steps)
+    pool = _executor(workers)
+    futures = {i: pool.submit(run_one, specs[i]) for i in order}
+    try:
+        return [futures[i].result() for i in range(len(specs))]
+    except BaseException:
+        # Leave the kept pool idle for the next batch, as a pool closed here would be.
+        for future in futures.values():
+            future.cancel()
+        raise
+
+
 def run_all(specs, workers: int = None, scheduler: str = None) -> list:
     """Rows of run_one for every spec, in the order of specs.
 
@@ -106,7 +148,9 @@ def run_all(specs, workers: int = None, scheduler: str = None) -> list:
         raise ValueError(f"workers must be >= 1, got {workers!r}")
     if workers == 1 or len(specs) <= 1:
         return [run_one(spec) for spec in specs]
-    # Small chunks: run lengths differ by orders of magnitude (divergent runs stop early).
-    chunk = max(1, len(specs) // (8 * workers))
-    with ProcessPoolExecutor(max_workers=min(workers, len(specs))) as pool:
-        return list(pool.map(run_one, specs, chunksize=chunk))
+    try:
+        return _run_on_pool(specs, workers)
+    except BrokenProcessPool:
+        # A worker died (killed, out of memory): once more on a new pool.
+        shutdown_pool()
+        return _run_on_pool(specs, workers)
