@@ -2,6 +2,8 @@
 
 Every timed figure is taken `--repeats` times and reported as {median, min, max} over the
 repeats (the machine is shared: read medians, and the spread as the noise):
+  compiled_law_kernel, compiled_plant_kernel : whether numba's kernels are enabled, and their
+    one-off load (or first compile) time, kept out of every figure below;
   dac_step, daac_step : per-sample time of law.step in-process, median and p99 (us);
   plant_step_per_sample : PlantSimulator.step (RK4, 10 substeps), median and p99 (us);
   offline_paper_mission_300s : real-time factor of simulate() on one core (after a warm-up
@@ -25,6 +27,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from rov_adaptive_control import compiled_laws
 from rov_adaptive_control.experiments import montecarlo
 from rov_adaptive_control.experiments.runner import default_workers, run_all, shutdown_pool
 from rov_adaptive_control.reference import make_path
@@ -220,8 +223,15 @@ def main() -> None:
               "quick": quick, "repeats": repeats,
               # Other users share the cores: the pool speed-up and p99 depend on this.
               "load_average_1min_start": os.getloadavg()[0]}
-    # The one-off cost of the compiled kernel (import and first call: load from numba's
-    # cache, or compile), kept out of every figure below by this warm-up.
+    # The one-off cost of the compiled kernels (first call: load from numba's cache, or
+    # compile), kept out of every figure below by these warm-ups. The laws' kernels first
+    # (a law's construction would load them), then the plant's with a short run.
+    start = time.perf_counter()
+    compiled_laws.warm_up()
+    report["compiled_law_kernel"] = {
+        "enabled": compiled_laws.ENABLED,
+        "numba": compiled_laws.numba.__version__ if compiled_laws.ENABLED else None,
+        "first_run_s": time.perf_counter() - start}
     start = time.perf_counter()
     warm = Scenario(duration_s=0.5)
     simulate(warm, ControllerConfig("DAC").build(warm.h_s))
