@@ -13,6 +13,8 @@ Topics (frames world_ned / base_link_frd):
 Timing: with use_sim_time = true it follows /clock: every Clock message t_n (on the sample grid)
 publishes the reference and the window for n. Otherwise a wall timer at 1/h publishes sample
 n = 0, 1, 2, ... stamped n h (mission time since the node started).
+A /clock sample lost on the way (this node more than the /clock depth behind, in real-time
+mode) still gets its /rov/reference, published when the next /clock arrives.
 Ordering in lock-step: the window published at t_(n-1) already covers t_n and t_(n+1)
 (window_samples >= 3), and the controller in any case waits until it holds the reference for
 both t_n and t_(n+1) before it answers odometry n, so the result never depends on which
@@ -26,6 +28,10 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory
 from rov_adaptive_control import ros_conversions as rc
 from rov_adaptive_control.reference import PATH_NAMES, make_path
 from rov_adaptive_control.ros_params import CLOCK_QOS, LATCHED_QOS, RECORD_QOS, declare, run_node
+
+
+# At most this many lost /clock samples get their /rov/reference late (a recorder's depth).
+MAX_CATCH_UP = RECORD_QOS.depth
 
 
 class ReferenceNode(Node):
@@ -53,6 +59,7 @@ class ReferenceNode(Node):
         self._cache = {}
         self._point_cache = {}          # n -> (Transform, Twist) shared by overlapping windows
         self.published = 0
+        self.skipped = 0                # /clock samples missed, their references caught up
         self.last_n = None
 
         self.ref_pub = self.create_publisher(Odometry, g("reference_topic"), RECORD_QOS)
@@ -97,6 +104,17 @@ class ReferenceNode(Node):
         except ValueError as exc:
             self.get_logger().warn(f"/clock ignored: {exc}", throttle_duration_sec=5.0)
             return
+        if self.last_n is not None and self.last_n < n - 1:
+            # /clock samples lost (a reader this far behind in real time): every sample
+            # still gets its /rov/reference, so that recorders see no hole; the windows of
+            # the past samples would be of no use to the controller any more.
+            self.skipped += n - 1 - self.last_n
+            self.get_logger().warn(f"/clock skipped from {self.last_n} to {n}: "
+                                   f"{self.skipped} samples caught up so far",
+                                   throttle_duration_sec=5.0)
+            for missed in range(max(self.last_n + 1, n - MAX_CATCH_UP), n):
+                self.ref_pub.publish(rc.reference_to_odometry(rc.sample_stamp(missed, self.h_s),
+                                                              self.sample(missed)))
         self.publish_sample(n)
 
     def _on_timer(self) -> None:

@@ -138,6 +138,13 @@ def test_reference_node_follows_clock_and_serves_window_reference_and_path(spinn
     assert ref.child_frame_id == "base_link_frd"
     np.testing.assert_allclose(rc.odometry_to_state(ref)[1], path.sample(3 * H).v_r,
                                atol=1e-12)
+    # /clock 4-6 lost on the way: their references are caught up, the window is 7's only
+    clock_pub.publish(Clock(clock=rc.sample_stamp(7, H)))
+    inbox.wait(lambda ib: len(ib.get("ref")) >= 5 and len(ib.get("window")) >= 2,
+               what="caught-up references")
+    assert stamps(inbox.get("ref")) == [3, 4, 5, 6, 7]
+    assert stamps(inbox.get("window")) == [3, 7]
+    assert node.skipped == 3
     # the path is transient-local: a late subscriber gets it
     test.create_subscription(Path, "/rov/reference/path", inbox.callback("path"), LATCHED_QOS)
     inbox.wait(lambda ib: ib.get("path"), what="path")
