@@ -8,10 +8,7 @@ import math
 
 import numpy as np
 
-from rov_adaptive_control.kinematics import GIMBAL_LOCK_MARGIN_RAD
-
-# kinematics refuses |cos theta| below this (its _check_theta).
-_MIN_COS_THETA = math.sin(GIMBAL_LOCK_MARGIN_RAD)
+from rov_adaptive_control.kinematics import MIN_COS_THETA
 
 
 def scalar_map(function, x: np.ndarray) -> np.ndarray:
@@ -38,7 +35,7 @@ def gimbal_locked(theta: np.ndarray) -> np.ndarray:
     """(N,) bool: where kinematics.J_inv would raise GimbalLockError for pitch theta (N,)
     rad, i.e. theta is not finite or within GIMBAL_LOCK_MARGIN_RAD of +-pi/2."""
     theta = np.asarray(theta, dtype=float)
-    return ~np.isfinite(theta) | (np.abs(scalar_map(_cos, theta)) < _MIN_COS_THETA)
+    return ~np.isfinite(theta) | (np.abs(scalar_map(_cos, theta)) < MIN_COS_THETA)
 
 
 def J_inv_many(eta: np.ndarray) -> np.ndarray:
