@@ -133,12 +133,13 @@ class AdaptiveLaw(ABC):
         """The kernels' inputs (6, 6): rows eta_m, nu_m, eta_r,n, eta_r_dot,n, eta_r,n+1,
         eta_r_dot,n+1, as one new writable float64 array (the references' arrays are
         read-only, another numba type). None for the numpy path: compiled_laws disabled (read
-        at each step), or an input or U of another shape or type than the kernels take, which
-        the numpy path refuses (or broadcasts) as it always has, where a kernel would read
-        out of bounds."""
+        at each step), or an input or U of another shape, type or layout than the kernels
+        take, which the numpy path refuses (or broadcasts) as it always has, where a kernel
+        would read out of bounds, fail inside numba or compile another version mid-run."""
         U = self.U
         if not (compiled_laws.ENABLED and type(U) is np.ndarray and U.dtype == np.float64
-                and U.shape == self._masks.shape):
+                and U.shape == self._masks.shape and U.flags.c_contiguous
+                and U.flags.writeable):
             return None
         try:
             inputs = np.array((eta_m, nu_m, ref_n.eta_r, ref_n.eta_r_dot, ref_n1.eta_r,

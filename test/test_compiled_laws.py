@@ -302,6 +302,26 @@ def test_inputs_the_kernel_does_not_take_go_to_the_numpy_path(design, monkeypatc
     assert errors[True] == errors[False]
 
 
+@pytest.mark.parametrize("design", ["DAC", "DAAC"])
+def test_read_only_estimates_go_to_the_numpy_path(design, monkeypatch):
+    """A read-only U (assigned from outside) fails where the numpy path fails: at the first
+    update, with its ValueError, not with an error of numba's."""
+    path = make_path("paper_mission")
+    refs = [path.sample(n * H) for n in range(3)]
+    eta, nu = refs[0].eta_r + 0.05, np.full(6, 0.2)
+    outcomes = {}
+    for enabled in (True, False):
+        monkeypatch.setattr(compiled_laws, "ENABLED", enabled)
+        law = ControllerConfig(design).build(H)
+        law.U = law.U.copy()
+        law.U.setflags(write=False)
+        results = [outcome(lambda n=n: law.step(n * H, eta, nu, refs[n], refs[n + 1]))
+                   for n in range(2)]
+        outcomes[enabled] = [r if isinstance(r, tuple) else "stepped" for r in results]
+    assert outcomes[True] == outcomes[False]
+    assert outcomes[True][-1][0] is ValueError
+
+
 def test_building_a_law_loads_both_kernels():
     ControllerConfig("DAC").build(H)
     assert compiled_laws.dac_step.signatures and compiled_laws.daac_step.signatures
