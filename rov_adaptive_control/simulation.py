@@ -182,7 +182,6 @@ def simulate(scenario: Scenario, law: AdaptiveLaw, progress=None) -> SimulationR
     n_done = 0
     while n_done < n_total and diverged_at is None:
         block_end = min(n_done + CHECK_EVERY, n_total)
-        n = n_done
         try:
             for n in range(n_done, block_end):
                 ref_next = references.sample(n + 1)
