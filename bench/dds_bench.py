@@ -15,11 +15,11 @@ shared: read the medians, and the spread as the noise; the load average is repor
   realtime (h = 0.01 s, wall timer at 100 Hz):
     late_fraction : late_wrenches / steps from the plant's final /diagnostics (a sample whose
       wrench stamped t_n had not arrived by the plant's tick: late or missing), dimensionless;
-    latency_p99_ms / latency_median_ms / latency_max_ms : odometry n published -> wrench stamped
-      t_n received, ms: the DDS source time stamp of /rov/odometry n (the plant's publish) to
-      the probe's reception time stamp of /rov/wrench n. Approximation: the probe, a reader on
-      the same machine, stands in for the plant's wrench reader; the plant's own wait until its
-      next tick is not included (that is what late_fraction counts).
+    latency_p99_ms / latency_median_ms / latency_max_ms : odometry n handed to DDS -> wrench
+      stamped t_n received, ms, as plant_sim measures it on its own clock (the DDS reception
+      time stamp of its wrench reader; a 10 us histogram, late wrenches included) and reports
+      in its final /diagnostics (wrench_latency_*_ms). The plant's wait until its next tick,
+      where the wrench is applied, is not included (that is what late_fraction counts).
   memory : VmRSS growth of each node process, MB, between the first reading at sample >= 2000
     and the last reading before the plant's last sample (read every 1 s wall).
 Usage: python bench/dds_bench.py [--quick] [--repeats R] [--only SECTION ...]
@@ -66,11 +66,9 @@ def vm_rss_mb(pid: int) -> float:
 
 
 def _make_probe(context):
-    """A node recording reception times (ns, system clock) of /clock, odometry and wrench by
-    sample n, the odometry's source time stamps, and the plant's latest /diagnostics."""
+    """A node recording reception times (ns, system clock) of /clock by sample n and the
+    plant's latest /diagnostics."""
     from diagnostic_msgs.msg import DiagnosticArray
-    from geometry_msgs.msg import WrenchStamped
-    from nav_msgs.msg import Odometry
     from rclpy.node import Node
     from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
     from rosgraph_msgs.msg import Clock
@@ -81,21 +79,15 @@ def _make_probe(context):
                      reliability=ReliabilityPolicy.BEST_EFFORT)
 
     class Probe(Node):
-        def __init__(self, h_s: float, latency: bool):
+        def __init__(self, h_s: float, clock: bool):
             super().__init__("dds_bench_probe", context=context)
             self.h_s = h_s
             self.clock_recv_ns = {}
-            self.odom_source_ns = {}
-            self.wrench_recv_ns = {}
             self.plant = None
-            self.create_subscription(DiagnosticArray, "/diagnostics", self._on_diag, qos)
-            # One reader fewer per sample in the latency runs: the probe shares the 2 cores
-            # with the loop it measures.
-            if latency:
-                self.create_subscription(Odometry, "/rov/odometry", self._on_odom, qos)
-                self.create_subscription(WrenchStamped, "/rov/wrench", self._on_wrench, qos)
-            else:
+            # No /clock reader in real time: the probe shares the 2 cores with the loop.
+            if clock:
                 self.create_subscription(Clock, "/clock", self._on_clock, qos)
+            self.create_subscription(DiagnosticArray, "/diagnostics", self._on_diag, qos)
 
         def latest_sample(self) -> int:
             return max(self.clock_recv_ns, default=-1)
@@ -103,14 +95,6 @@ def _make_probe(context):
         def _on_clock(self, msg, info):
             self.clock_recv_ns.setdefault(rc.sample_index(msg.clock, self.h_s),
                                           info["received_timestamp"])
-
-        def _on_odom(self, msg, info):
-            self.odom_source_ns.setdefault(rc.sample_index(msg.header.stamp, self.h_s),
-                                           info["source_timestamp"])
-
-        def _on_wrench(self, msg, info):
-            self.wrench_recv_ns.setdefault(rc.sample_index(msg.header.stamp, self.h_s),
-                                           info["received_timestamp"])
 
         def _on_diag(self, msg, _info):
             for st in msg.status:
@@ -120,8 +104,7 @@ def _make_probe(context):
     return Probe
 
 
-def run_mission(mode: str, h_s: float, duration_s: float, latency: bool = False,
-                memory: bool = False) -> dict:
+def run_mission(mode: str, h_s: float, duration_s: float, memory: bool = False) -> dict:
     """One rov-mission run in a fresh domain with the probe; returns the probe's records,
     metrics.json and (memory) the RSS readings [(sample, {node: MB})]."""
     import rclpy
@@ -142,7 +125,7 @@ def run_mission(mode: str, h_s: float, duration_s: float, latency: bool = False,
         rclpy.init(context=context, domain_id=domain,
                    signal_handler_options=SignalHandlerOptions.NO)
         stack.callback(rclpy.try_shutdown, context=context)
-        probe = _make_probe(context)(h_s, latency)
+        probe = _make_probe(context)(h_s, clock=mode == "lockstep")
         executor = SingleThreadedExecutor(context=context)
         executor.add_node(probe)
         stack.callback(executor.shutdown, timeout_sec=5.0)
@@ -169,8 +152,8 @@ def run_mission(mode: str, h_s: float, duration_s: float, latency: bool = False,
         for _ in range(20):   # the final /diagnostics is repeated every 1 s
             executor.spin_once(timeout_sec=0.05)
         metrics = json.loads((out / "metrics.json").read_text())
-        return dict(steps=steps, clock=probe.clock_recv_ns, odom=probe.odom_source_ns,
-                    wrench=probe.wrench_recv_ns, plant=probe.plant, metrics=metrics, rss=rss)
+        return dict(steps=steps, clock=probe.clock_recv_ns, plant=probe.plant, metrics=metrics,
+                    rss=rss)
 
 
 def lockstep_rate(duration_s: float, repeats: int) -> dict:
@@ -188,20 +171,17 @@ def lockstep_rate(duration_s: float, repeats: int) -> dict:
 def realtime_figures(duration_s: float, repeats: int) -> dict:
     """Real-time mode at h = 0.01 s: late/missing wrench fraction and latency, ms."""
     h_s = 0.01
-    late, p99, p50, worst, pairs = [], [], [], [], []
+    late, p99, p50, worst, timed = [], [], [], [], []
     for _ in range(repeats):
-        r = run_mission("realtime", h_s, duration_s, latency=True)
-        plant = r["plant"]
+        plant = run_mission("realtime", h_s, duration_s)["plant"]
         if plant is None or plant.get("finished") != "True":
             raise RuntimeError("no final /diagnostics from plant_sim")
         late.append(int(plant["late_wrenches"]) / int(plant["steps"]))
-        common = sorted(set(r["odom"]) & set(r["wrench"]))
-        lat_ms = np.array([(r["wrench"][n] - r["odom"][n]) * 1e-6 for n in common])
-        pairs.append(len(common))
-        p99.append(float(np.percentile(lat_ms, 99)))
-        p50.append(float(np.median(lat_ms)))
-        worst.append(float(lat_ms.max()))
-    return {"h_s": h_s, "mission_s": duration_s, "latency_pairs": pairs,
+        timed.append(int(plant["wrench_latency_samples"]))
+        p99.append(float(plant["wrench_latency_p99_ms"]))
+        p50.append(float(plant["wrench_latency_p50_ms"]))
+        worst.append(float(plant["wrench_latency_max_ms"]))
+    return {"h_s": h_s, "mission_s": duration_s, "latency_samples": timed,
             "late_fraction": CORE.spread(late), "target_late_fraction": 0.001,
             "latency_p99_ms": CORE.spread(p99), "latency_median_ms": CORE.spread(p50),
             "latency_max_ms": CORE.spread(worst), "target_latency_p99_ms": 2.0}

@@ -23,6 +23,10 @@ Real-time (mode = realtime): the same start condition; then a wall timer at 1/h 
 plant with the wrench stamped t_n if it came, else by stale_wrench_policy, and counts
 `late_wrenches` (no wrench stamped t_n by the tick). /clock is published in both modes
 (mission time).
+Wrench latency (both modes): from odometry n handed to DDS to the first wrench stamped t_n
+received by this node (the reader's DDS reception time stamp; the wrench is applied at the
+next tick in real time, at once in lock-step), in a 10 us histogram; its p50, p99 and max are
+in /diagnostics (wrench_latency_*_ms).
 stale_wrench_policy (what the thrusters get over a sample whose wrench is missing):
   "zero" (default): a wrench is valid for the sample it is stamped for only, as a thruster
   interface with a command timeout of one sample. "hold": the previously applied wrench
@@ -30,6 +34,8 @@ stale_wrench_policy (what the thrusters get over a sample whose wrench is missin
   K_v = M_lower/h): with 30 % of the samples missing, DAC diverged within 30 s in every seed
   tried, while with "zero" it tracked to ~6 cm (issue #4, fault relay).
 """
+import time
+
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import WrenchStamped
@@ -38,6 +44,7 @@ from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 
 from rov_adaptive_control import ros_conversions as rc
+from rov_adaptive_control.latency import LatencyHistogram
 from rov_adaptive_control.reference import PATH_NAMES, make_path
 from rov_adaptive_control.ros_params import (CLOCK_QOS, RECORD_QOS, STREAM_QOS, check_vector, declare,
                                              run_node)
@@ -45,6 +52,8 @@ from rov_adaptive_control.simulation import Scenario, plant_params
 from rov_plant_sim.plant import PlantSimulator
 
 MODES = ("lockstep", "realtime")
+# A wrench later than this many samples is not timed (its odometry's send time is dropped).
+LATENCY_WINDOW_SAMPLES = 100
 STALE_WRENCH_POLICIES = ("zero", "hold")
 
 
@@ -88,6 +97,8 @@ class PlantNode(Node):
         self.counters = dict(wrenches_received=0, wrenches_ignored=0, wrench_timeouts=0,
                              late_wrenches=0, republished=0, invalid_wrenches=0)
         self.events_applied = []
+        self.wrench_latency = LatencyHistogram()
+        self._odometry_sent_ns = {}     # n -> when odometry n was first handed to DDS
         self._sample_msgs = None        # (clock, truth, odom) of the current sample
         self._sample_wall_s = 0.0
         self._last_publish_wall_s = 0.0
@@ -192,6 +203,9 @@ class PlantNode(Node):
         if self.clock_pub is not None:
             self.clock_pub.publish(clock)
         self.truth_pub.publish(truth)
+        # The first publication of sample n starts its wrench's latency (a re-publication
+        # in lock-step does not restart it).
+        self._odometry_sent_ns.setdefault(self.plant.n, time.time_ns())
         self.odom_pub.publish(odom)
         self._last_publish_wall_s = self._wall_s()
 
@@ -213,7 +227,7 @@ class PlantNode(Node):
         self._publish_sample()
 
     # --- callbacks ------------------------------------------------------------------------
-    def _on_wrench(self, msg: WrenchStamped) -> None:
+    def _on_wrench(self, msg: WrenchStamped, info) -> None:
         try:
             tau = rc.wrench_to_tau(msg)
             n = rc.sample_index(msg.header.stamp, self.h_s)
@@ -222,6 +236,7 @@ class PlantNode(Node):
             self.get_logger().warn(f"wrench refused: {exc}", throttle_duration_sec=5.0)
             return
         self.counters["wrenches_received"] += 1
+        self._measure_latency(n, info["received_timestamp"])
         if self.mode == "realtime":
             self.tau_latest = (n, tau)
             return
@@ -230,6 +245,15 @@ class PlantNode(Node):
             self.counters["wrenches_ignored"] += 1   # a repeat or stale answer
             return
         self._advance(tau)
+
+    def _measure_latency(self, n: int, received_ns: int) -> None:
+        """Odometry n handed to DDS -> the first wrench stamped t_n taken in by this node's
+        reader (its DDS reception time stamp, the same system clock), late ones included."""
+        sent_ns = self._odometry_sent_ns.pop(n, None)
+        if sent_ns is not None:
+            self.wrench_latency.add((received_ns - sent_ns) * 1e-9)
+        for old in [k for k in self._odometry_sent_ns if k < n - LATENCY_WINDOW_SAMPLES]:
+            del self._odometry_sent_ns[old]
 
     def _on_timer(self) -> None:
         now = self._wall_s()
@@ -290,6 +314,10 @@ class PlantNode(Node):
                  ("noise", self.noise.enabled),
                  ("mass_events_applied", ",".join(f"{n}@{t:.3f}" for n, t in self.events_applied))]
         items += list(self.counters.items())
+        latency = self.wrench_latency
+        items += [("wrench_latency_samples", latency.count)]
+        items += [(f"wrench_latency_{name}_ms", rc.fmt(latency.quantile(q) * 1e3))
+                  for name, q in (("p50", 0.5), ("p99", 0.99), ("max", 1.0))]
         return rc.status("plant_sim", level, message, items)
 
     def _publish_diagnostics(self, final: bool = False) -> None:

@@ -96,6 +96,11 @@ def test_plant_node_alone_lockstep_republish_timeout_and_finish(spinner, inbox):
     assert values["sample"] == "5" and values["steps"] == "5"
     assert int(values["wrench_timeouts"]) == 1 and int(values["republished"]) >= 1
     assert int(values["invalid_wrenches"]) == 1
+    # wrench latency: samples 0, 2, 3, 4 timed (1 had none); 0's came after >= 2 publications
+    # 0.2 s apart, and is the maximum
+    assert values["wrench_latency_samples"] == "4"
+    assert float(values["wrench_latency_max_ms"]) >= 200.0
+    assert 0.0 < float(values["wrench_latency_p50_ms"]) <= float(values["wrench_latency_max_ms"])
 
     client = parameter_client(spinner, "plant_sim")
     d = describe(client, ["h_s", "mode", "substeps", "wrench_timeout_s"])
