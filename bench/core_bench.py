@@ -242,7 +242,9 @@ def main() -> None:
     report.update(step_figures(steps, repeats))
     report["offline_paper_mission"] = mission_figures(30.0 if quick else 300.0, repeats)
     report["integration_error"] = integration_error(30.0 if quick else 300.0)
-    report["pool_speedup"] = pool_speedup(2 if quick else 4, 10.0 if quick else 60.0,
+    # With the compiled law a 60 s run takes some 35 ms: the full batch is the paper
+    # mission's length, so that the ratio measures the runs and not the pool's messages.
+    report["pool_speedup"] = pool_speedup(4 if quick else 8, 60.0 if quick else 300.0,
                                           repeats)
     report["memory"] = memory_growth(6000 if quick else 72000)
     report["load_average_1min_end"] = os.getloadavg()[0]
