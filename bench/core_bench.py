@@ -10,7 +10,7 @@ repeats (the machine is shared: read medians, and the spread as the noise):
     run, so that numba's one-off load is not counted; it is reported separately);
   integration_error : the plant's per-sample error of the default 10 substeps against a
     100-substep RK4 reference, from the same state with the same wrench, along the paper
-    mission (not timed);
+    mission, the reference switching masses at the tested plant's instants (not timed);
   pool_speedup : wall time of a Monte Carlo batch on 1 process over that on the started
     pool, and the first pool batch (workers' start included) on its own;
   memory : resident-set growth during one long offline run.
@@ -33,7 +33,7 @@ from rov_adaptive_control.experiments.runner import default_workers, run_all, sh
 from rov_adaptive_control.reference import make_path
 from rov_adaptive_control.simulation import ControllerConfig, Scenario, plant_params, simulate
 from rov_plant_sim import compiled
-from rov_plant_sim.plant import PlantSimulator
+from rov_plant_sim.plant import EVENT_TIME_TOLERANCE, PlantSimulator
 
 REFERENCE_SUBSTEPS = 100
 
@@ -117,19 +117,42 @@ def mission_figures(duration_s: float, repeats: int) -> dict:
             "real_time_factor": spread(factors), "wall_time_s": spread(walls)}
 
 
+def mass_switch_instants(events, h_s: float, substeps: int) -> tuple:
+    """The instants at which a plant with `substeps` per sample switches masses for each
+    event: the first substep start t_n + k h/substeps reaching t_event (the note's rule, with
+    the plant's own tolerance)."""
+    dt = h_s / substeps
+    tolerance = EVENT_TIME_TOLERANCE * h_s
+    out = []
+    for event in events:
+        n = max(int(event.t_s // h_s) - 1, 0)
+        while True:
+            starts = [n * h_s + k * dt for k in range(substeps)]
+            hit = [t for t in starts if t >= event.t_s - tolerance]
+            if hit:
+                out.append(hit[0])
+                break
+            n += 1
+    return tuple(out)
+
+
 def integration_error(duration_s: float) -> dict:
     """Max over samples of |x_10 - x_100| after one sample from the same true state with
-    the same tau_n, along the DAC paper mission: position (m), attitude (rad), nu."""
+    the same tau_n, along the DAC paper mission: position (m), attitude (rad), nu.
+
+    The reference switches masses at the instants the tested plant does (the first 5 ms
+    substep start reaching each event time): with the events at their own times it would
+    switch up to 5 ms earlier, a different model over that sample, not an integration
+    error. The samples holding an event are also reported on their own."""
     scenario = Scenario(duration_s=duration_s)
     result = simulate(scenario, ControllerConfig("DAC").build(scenario.h_s))
     path = make_path(scenario.path)
     params = plant_params(scenario, path)
-    plants = {n_sub: PlantSimulator(replace(params, substeps=n_sub), scenario.h_s,
-                                    result.eta[0]) for n_sub in (scenario.substeps,
-                                                                 REFERENCE_SUBSTEPS)}
-    # A sample with a mass event inside differs by more than truncation error: the masses
-    # switch at the first substep start at or after t_event, 5 ms apart with 10 substeps
-    # and 0.5 ms with 100 (the note's semantics). Those samples are reported separately.
+    switches = mass_switch_instants(params.mass_events, scenario.h_s, scenario.substeps)
+    reference = replace(params, substeps=REFERENCE_SUBSTEPS, mass_events=tuple(
+        replace(event, t_s=t) for event, t in zip(params.mass_events, switches)))
+    plants = {scenario.substeps: PlantSimulator(params, scenario.h_s, result.eta[0]),
+              REFERENCE_SUBSTEPS: PlantSimulator(reference, scenario.h_s, result.eta[0])}
     worst = {"position_m": 0.0, "attitude_rad": 0.0, "nu": 0.0}
     worst_at = dict.fromkeys(worst, 0.0)
     at_events = dict.fromkeys(worst, 0.0)
@@ -148,10 +171,11 @@ def integration_error(duration_s: float) -> dict:
             value = float(np.linalg.norm(part))
             if event:
                 at_events[key] = max(at_events[key], value)
-            elif value > worst[key]:
+            if value > worst[key]:
                 worst[key], worst_at[key] = value, float(result.t_s[n])
     return {"substeps": scenario.substeps, "reference_substeps": REFERENCE_SUBSTEPS,
-            "samples": len(result.t_s), "max_per_sample": worst, "at_t_s": worst_at,
+            "samples": len(result.t_s), "mass_switch_s": list(switches),
+            "max_per_sample": worst, "at_t_s": worst_at,
             "max_on_samples_with_a_mass_event": at_events}
 
 
