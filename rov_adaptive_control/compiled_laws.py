@@ -16,16 +16,11 @@ Arrays are float64, C-contiguous. Vectors are (6,), matrices (6, 6); U, U_next a
 """
 import functools
 import math
-import os
 
 import numpy as np
 
-try:
-    if os.environ.get("ROV_NO_NUMBA") == "1":
-        raise ImportError("ROV_NO_NUMBA=1")
-    import numba
-except ImportError:
-    numba = None
+# One switch for both kernels: numba, or None when it is not installed or ROV_NO_NUMBA=1.
+from rov_plant_sim.compiled import numba
 
 ENABLED = numba is not None
 
