@@ -204,8 +204,12 @@ class PlantNode(Node):
             self.clock_pub.publish(clock)
         self.truth_pub.publish(truth)
         # The first publication of sample n starts its wrench's latency (a re-publication
-        # in lock-step does not restart it).
-        self._odometry_sent_ns.setdefault(self.plant.n, time.time_ns())
+        # in lock-step does not restart it). Samples whose wrench never came are dropped
+        # here, so that a missing controller cannot grow the table.
+        n = self.plant.n
+        self._odometry_sent_ns.setdefault(n, time.time_ns())
+        for old in [k for k in self._odometry_sent_ns if k < n - LATENCY_WINDOW_SAMPLES]:
+            del self._odometry_sent_ns[old]
         self.odom_pub.publish(odom)
         self._last_publish_wall_s = self._wall_s()
 
@@ -252,8 +256,6 @@ class PlantNode(Node):
         sent_ns = self._odometry_sent_ns.pop(n, None)
         if sent_ns is not None:
             self.wrench_latency.add((received_ns - sent_ns) * 1e-9)
-        for old in [k for k in self._odometry_sent_ns if k < n - LATENCY_WINDOW_SAMPLES]:
-            del self._odometry_sent_ns[old]
 
     def _on_timer(self) -> None:
         now = self._wall_s()

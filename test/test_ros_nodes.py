@@ -20,7 +20,7 @@ from rov_adaptive_control.ros_params import CLOCK_QOS, LATCHED_QOS, RECORD_QOS, 
 from rov_adaptive_control.simulation import ControllerConfig, Scenario, plant_params, simulate
 from rov_plant_sim.parameters import NoiseParams
 from rov_plant_sim.plant import PlantSimulator
-from rov_plant_sim.plant_node import PlantNode
+from rov_plant_sim.plant_node import LATENCY_WINDOW_SAMPLES, PlantNode
 
 H = 0.05
 
@@ -111,6 +111,19 @@ def test_plant_node_alone_lockstep_republish_timeout_and_finish(spinner, inbox):
     assert not d["wrench_timeout_s"].read_only
     result = wait_future(client.set_parameters([Parameter("wrench_timeout_s", value=-1.0)]))
     assert not result.results[0].successful
+
+
+def test_plant_latency_table_stays_bounded_without_a_controller(ros_context):
+    """Samples whose wrench never comes are dropped from the send-time table as new ones are
+    published: a plant left without a controller does not grow it (not spun: direct calls)."""
+    node = PlantNode(context=ros_context,
+                     parameter_overrides=[Parameter("duration_s", value=30.0)])
+    node._make_sample()
+    for _ in range(3 * LATENCY_WINDOW_SAMPLES):
+        node._advance(np.zeros(6))
+    assert len(node._odometry_sent_ns) == LATENCY_WINDOW_SAMPLES + 1
+    assert min(node._odometry_sent_ns) == node.plant.n - LATENCY_WINDOW_SAMPLES
+    node.destroy_node()
 
 
 @pytest.mark.timeout(120)
