@@ -15,7 +15,7 @@ from rov_adaptive_control.kinematics import GimbalLockError, wrap_angle
 from rov_adaptive_control.laws import DESIGNS, AdaptiveLaw, make_law
 from rov_adaptive_control.metrics import bounded_rows, error_norms, summarize
 from rov_adaptive_control.reference import make_path
-from rov_adaptive_control.reference.stacked_kinematics import (
+from rov_adaptive_control.stacked_kinematics import (
     body_velocities, gimbal_locked, matvec_many)
 from rov_adaptive_control.robust_adaptation import NO_ROBUST, RobustAdaptation
 from rov_plant_sim.parameters import (PAPER_M_LOWER, NoiseParams, PlantParams, VehicleParams,

@@ -7,6 +7,7 @@ CORE_MODULES = [
     "rov_adaptive_control.kinematics", "rov_adaptive_control.regressor",
     "rov_adaptive_control.gains", "rov_adaptive_control.tracking", "rov_adaptive_control.laws",
     "rov_adaptive_control.compiled_laws", "rov_adaptive_control.latency",
+    "rov_adaptive_control.stacked_kinematics",
     "rov_adaptive_control.metrics", "rov_adaptive_control.reference",
     "rov_adaptive_control.simulation", "rov_plant_sim.parameters", "rov_plant_sim.dynamics",
     "rov_plant_sim.integrators", "rov_plant_sim.plant",

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from rov_adaptive_control.kinematics import GIMBAL_LOCK_MARGIN_RAD, GimbalLockError, J_inv
-from rov_adaptive_control.reference.stacked_kinematics import (
+from rov_adaptive_control.stacked_kinematics import (
     J_inv_many, body_velocities, gimbal_locked, matvec_many)
 
 

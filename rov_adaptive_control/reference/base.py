@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from rov_adaptive_control.kinematics import GimbalLockError, J_inv
-from rov_adaptive_control.reference.stacked_kinematics import body_velocities, gimbal_locked
+from rov_adaptive_control.stacked_kinematics import body_velocities, gimbal_locked
 
 
 @dataclass(frozen=True)

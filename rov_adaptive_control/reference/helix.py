@@ -10,7 +10,7 @@ import numpy as np
 
 from rov_adaptive_control.reference.base import require_finite, require_positive
 from rov_adaptive_control.reference.ramped import RampedPath
-from rov_adaptive_control.reference.stacked_kinematics import scalar_map
+from rov_adaptive_control.stacked_kinematics import scalar_map
 
 
 @dataclass(frozen=True)

@@ -12,7 +12,7 @@ import numpy as np
 from rov_adaptive_control.reference.base import (
     is_finite_number, require, require_nonnegative, require_positive)
 from rov_adaptive_control.reference.ramped import RampedPath
-from rov_adaptive_control.reference.stacked_kinematics import scalar_map
+from rov_adaptive_control.stacked_kinematics import scalar_map
 from rov_adaptive_control.reference.timing import (
     ramp_time_at_distance, smoothstep, smoothstep_derivative, smoothstep_derivative_many,
     smoothstep_many)
