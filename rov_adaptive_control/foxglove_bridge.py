@@ -14,9 +14,8 @@ from dataclasses import dataclass
 import foxglove
 from rclpy.node import Node
 
-from rov_adaptive_control.recording import (DEFAULT_PREFIXES, DEFAULT_TOPICS, TopicSelection,
-                                            TopicTap, validate_tap_settings)
-from rov_adaptive_control.ros_params import declare, run_node
+from rov_adaptive_control.recording import TopicSelection, TopicTap, validate_tap_settings
+from rov_adaptive_control.ros_params import declare, declare_tap_parameters, run_node
 
 # Loopback only: the live view is for this machine; nothing is served to the network.
 HOST = "127.0.0.1"
@@ -47,20 +46,9 @@ class FoxgloveBridgeNode(Node):
         ro = dict(read_only=True)
         declare(self, "port", DEFAULT_PORT, "TCP port of the WebSocket server on 127.0.0.1; 0 "
                 "= any free port", lo=0, hi=65535, **ro)
-        declare(self, "topic_prefixes", list(DEFAULT_PREFIXES), "serve every topic starting "
-                "with one of these", constraints="absolute names", **ro)
-        declare(self, "topics", list(DEFAULT_TOPICS), "serve these topics too (exact names)",
-                constraints="absolute names", **ro)
-        declare(self, "depth", 10, "queue depth of each subscription, messages", lo=1,
-                hi=100000, **ro)
-        declare(self, "discovery_period_s", 0.2, "look for new topics this often, s", lo=1e-3,
-                hi=60.0, **ro)
-        g = lambda name: self.get_parameter(name).value  # noqa: E731
-        self.config = BridgeConfig(
-            port=g("port"),
-            selection=TopicSelection(prefixes=tuple(t for t in g("topic_prefixes") if t),
-                                     topics=tuple(t for t in g("topics") if t)),
-            depth=g("depth"), discovery_period_s=g("discovery_period_s"))
+        selection, depth, period_s = declare_tap_parameters(self, "serve", 10)
+        self.config = BridgeConfig(port=self.get_parameter("port").value, selection=selection,
+                                   depth=depth, discovery_period_s=period_s)
         self.config.validate()
         # A context of its own: the channels of this bridge go to its server only.
         self.fox_context = foxglove.Context()

@@ -14,9 +14,9 @@ from dataclasses import dataclass
 
 from rclpy.node import Node
 
-from rov_adaptive_control.recording import (DEFAULT_PREFIXES, DEFAULT_TOPICS, McapBag,
-                                            TopicSelection, TopicTap, validate_tap_settings)
-from rov_adaptive_control.ros_params import declare, run_node
+from rov_adaptive_control.recording import (McapBag, TopicSelection, TopicTap,
+                                            validate_tap_settings)
+from rov_adaptive_control.ros_params import declare, declare_tap_parameters, run_node
 
 
 @dataclass(frozen=True)
@@ -43,20 +43,10 @@ class RecorderNode(Node):
         ro = dict(read_only=True)
         declare(self, "output", "rov.mcap", "the MCAP file written (rosbag2 layout, one file)",
                 constraints="a path ending in .mcap", **ro)
-        declare(self, "topic_prefixes", list(DEFAULT_PREFIXES), "record every topic starting "
-                "with one of these", constraints="absolute names", **ro)
-        declare(self, "topics", list(DEFAULT_TOPICS), "record these topics too (exact names)",
-                constraints="absolute names", **ro)
-        declare(self, "depth", 1000, "queue depth of each subscription, messages", lo=1,
-                hi=100000, **ro)
-        declare(self, "discovery_period_s", 0.2, "look for new topics this often, s", lo=1e-3,
-                hi=60.0, **ro)
-        g = lambda name: self.get_parameter(name).value  # noqa: E731
-        self.config = RecorderConfig(
-            output=g("output"),
-            selection=TopicSelection(prefixes=tuple(t for t in g("topic_prefixes") if t),
-                                     topics=tuple(t for t in g("topics") if t)),
-            depth=g("depth"), discovery_period_s=g("discovery_period_s"))
+        selection, depth, period_s = declare_tap_parameters(self, "record", 1000)
+        self.config = RecorderConfig(output=self.get_parameter("output").value,
+                                     selection=selection, depth=depth,
+                                     discovery_period_s=period_s)
         self.config.validate()
         self.bag = McapBag(self.config.output)
         self.last_message_wall_s = time.monotonic()

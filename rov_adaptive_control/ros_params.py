@@ -63,6 +63,28 @@ def declare(node, name: str, default, description: str, *, read_only: bool = Fal
     return node.declare_parameter(name, default, descriptor)
 
 
+def declare_tap_parameters(node, verb: str, depth: int) -> tuple:
+    """The read-only parameters of a topic tap (mcap_recorder, foxglove_bridge):
+    topic_prefixes, topics, depth (default `depth`) and discovery_period_s. Returns
+    (TopicSelection, depth, discovery_period_s) of their values; verb says what the node does
+    with a topic ("record", "serve")."""
+    from rov_adaptive_control.recording import DEFAULT_PREFIXES, DEFAULT_TOPICS, TopicSelection
+
+    ro = dict(read_only=True)
+    declare(node, "topic_prefixes", list(DEFAULT_PREFIXES), f"{verb} every topic starting "
+            "with one of these", constraints="absolute names", **ro)
+    declare(node, "topics", list(DEFAULT_TOPICS), f"{verb} these topics too (exact names)",
+            constraints="absolute names", **ro)
+    declare(node, "depth", depth, "queue depth of each subscription, messages", lo=1,
+            hi=100000, **ro)
+    declare(node, "discovery_period_s", 0.2, "look for new topics this often, s", lo=1e-3,
+            hi=60.0, **ro)
+    g = lambda name: node.get_parameter(name).value  # noqa: E731
+    selection = TopicSelection(prefixes=tuple(t for t in g("topic_prefixes") if t),
+                               topics=tuple(t for t in g("topics") if t))
+    return selection, g("depth"), g("discovery_period_s")
+
+
 def check_vector(name: str, values, length, lo: float, hi: float, unit: str):
     """A list of floats of the given length(s), finite, within [lo, hi]; ValueError naming
     the rule otherwise."""
