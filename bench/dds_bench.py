@@ -34,7 +34,6 @@ import tempfile
 import time
 from pathlib import Path
 
-import numpy as np
 
 HERE = Path(__file__).resolve().parent
 ROV_MISSION = HERE.parent / ".venv" / "bin" / "rov-mission"
