@@ -33,7 +33,7 @@ from rov_adaptive_control.experiments.runner import default_workers, run_all, sh
 from rov_adaptive_control.reference import make_path
 from rov_adaptive_control.simulation import ControllerConfig, Scenario, plant_params, simulate
 from rov_plant_sim import compiled
-from rov_plant_sim.plant import EVENT_TIME_TOLERANCE, PlantSimulator
+from rov_plant_sim.plant import PlantSimulator
 
 REFERENCE_SUBSTEPS = 100
 
@@ -117,20 +117,20 @@ def mission_figures(duration_s: float, repeats: int) -> dict:
             "real_time_factor": spread(factors), "wall_time_s": spread(walls)}
 
 
-def mass_switch_instants(events, h_s: float, substeps: int) -> tuple:
-    """The instants at which a plant with `substeps` per sample switches masses for each
-    event: the first substep start t_n + k h/substeps reaching t_event (the note's rule, with
-    the plant's own tolerance)."""
-    dt = h_s / substeps
-    tolerance = EVENT_TIME_TOLERANCE * h_s
+def mass_switch_instants(plant: PlantSimulator) -> tuple:
+    """The substep starts t_n + k h/substeps at which `plant` switches masses for each of
+    its events, found with its own rule (configuration_index, tolerance included)."""
+    dt = plant.h_s / plant.params.substeps
+    events = sorted(plant.params.mass_events, key=lambda e: e.t_s)
     out = []
-    for event in events:
-        n = max(int(event.t_s // h_s) - 1, 0)
+    for index, event in enumerate(events):
+        n = max(int(event.t_s // plant.h_s) - 1, 0)
         while True:
-            starts = [n * h_s + k * dt for k in range(substeps)]
-            hit = [t for t in starts if t >= event.t_s - tolerance]
-            if hit:
-                out.append(hit[0])
+            t_n = plant.t0_s + n * plant.h_s
+            after = [t_n + k * dt for k in range(plant.params.substeps)
+                     if plant.configuration_index(t_n + k * dt) > index]
+            if after:
+                out.append(after[0])
                 break
             n += 1
     return tuple(out)
@@ -148,10 +148,12 @@ def integration_error(duration_s: float) -> dict:
     result = simulate(scenario, ControllerConfig("DAC").build(scenario.h_s))
     path = make_path(scenario.path)
     params = plant_params(scenario, path)
-    switches = mass_switch_instants(params.mass_events, scenario.h_s, scenario.substeps)
+    tested = PlantSimulator(params, scenario.h_s, result.eta[0])
+    switches = mass_switch_instants(tested)
+    events = sorted(params.mass_events, key=lambda e: e.t_s)
     reference = replace(params, substeps=REFERENCE_SUBSTEPS, mass_events=tuple(
-        replace(event, t_s=t) for event, t in zip(params.mass_events, switches)))
-    plants = {scenario.substeps: PlantSimulator(params, scenario.h_s, result.eta[0]),
+        replace(event, t_s=t) for event, t in zip(events, switches)))
+    plants = {scenario.substeps: tested,
               REFERENCE_SUBSTEPS: PlantSimulator(reference, scenario.h_s, result.eta[0])}
     worst = {"position_m": 0.0, "attitude_rad": 0.0, "nu": 0.0}
     worst_at = dict.fromkeys(worst, 0.0)
