@@ -22,7 +22,11 @@ Lock-step protocol (mode = lockstep):
 Real-time (mode = realtime): the same start condition; then a wall timer at 1/h steps the
 plant with the wrench stamped t_n if it came, else by stale_wrench_policy, and counts
 `late_wrenches` (no wrench stamped t_n by the tick). /clock is published in both modes
-(mission time).
+(mission time). Once the controller answers, the tick publishes odometry n alone; /clock t_n,
+the ground truth of n and the due diagnostics follow when the wrench stamped t_n is in, or at
+the next tick when it is not. Their readers (reference, recorders, monitors) then run after
+the control exchange instead of beside it: on 2 cores that took the p99 wrench latency from
+4.4 to 2.4 ms (dds_bench).
 Wrench latency (both modes): from odometry n handed to DDS to the first wrench stamped t_n
 received by this node (the reader's DDS reception time stamp; the wrench is applied at the
 next tick in real time, at once in lock-step), in a 10 us histogram; its p50, p99 and max are
@@ -100,6 +104,7 @@ class PlantNode(Node):
         self.wrench_latency = LatencyHistogram()
         self._odometry_sent_ns = {}     # n -> when odometry n was first handed to DDS
         self._sample_msgs = None        # (clock, truth, odom) of the current sample
+        self._held_back = None          # realtime: (clock, truth) of sample n until wrench n
         self._sample_wall_s = 0.0
         self._last_publish_wall_s = 0.0
         self._last_diag_wall_s = 0.0
@@ -198,11 +203,28 @@ class PlantNode(Node):
         self._sample_msgs = (Clock(clock=stamp), truth, odom)
         self._sample_wall_s = self._wall_s()
 
-    def _publish_sample(self) -> None:
-        clock, truth, odom = self._sample_msgs
+    def _publish_bookkeeping(self, clock: Clock, truth: Odometry) -> None:
+        """/clock and the ground truth of a sample; in real time the diagnostics when due
+        as well, so that they too stay out of the control exchange."""
         if self.clock_pub is not None:
             self.clock_pub.publish(clock)
         self.truth_pub.publish(truth)
+        if self.mode == "realtime" and self._wall_s() - self._last_diag_wall_s >= 1.0:
+            self._publish_diagnostics()
+
+    def _release_held_back(self) -> None:
+        if self._held_back is not None:
+            clock, truth = self._held_back
+            self._held_back = None
+            self._publish_bookkeeping(clock, truth)
+
+    def _publish_sample(self) -> None:
+        clock, truth, odom = self._sample_msgs
+        # Before the first wrench the controller may still wait for /clock: no holding back.
+        if self.mode == "realtime" and self.counters["wrenches_received"] > 0:
+            self._held_back = (clock, truth)
+        else:
+            self._publish_bookkeeping(clock, truth)
         # The first publication of sample n starts its wrench's latency (a re-publication
         # in lock-step does not restart it). Samples whose wrench never came are dropped
         # here, so that a missing controller cannot grow the table.
@@ -243,6 +265,8 @@ class PlantNode(Node):
         self._measure_latency(n, info["received_timestamp"])
         if self.mode == "realtime":
             self.tau_latest = (n, tau)
+            if n == self.plant.n:
+                self._release_held_back()
             return
         if not self.started or self.finished or self._sample_msgs is None \
                 or n != self.plant.n:
@@ -279,14 +303,15 @@ class PlantNode(Node):
             self._realtime_tick()
         else:
             self._lockstep_watchdog(now)
-        if now - self._last_diag_wall_s >= 1.0:
-            self._publish_diagnostics()
+            if now - self._last_diag_wall_s >= 1.0:
+                self._publish_diagnostics()
 
     def _without_wrench(self) -> np.ndarray:
         """The wrench over a sample whose own wrench is missing (stale_wrench_policy)."""
         return self.tau_held if self.hold_stale else np.zeros(6)
 
     def _realtime_tick(self) -> None:
+        self._release_held_back()       # sample n's wrench did not come
         if self.tau_latest is None or self.tau_latest[0] != self.plant.n:
             self.counters["late_wrenches"] += 1
             self._advance(self._without_wrench())

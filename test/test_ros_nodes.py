@@ -1,5 +1,7 @@
 """Each node alone (message types, stamps, frames, parameters with descriptors and ranges)
 and the full loop in one process."""
+import time
+
 import numpy as np
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray
@@ -123,6 +125,49 @@ def test_plant_latency_table_stays_bounded_without_a_controller(ros_context):
         node._advance(np.zeros(6))
     assert len(node._odometry_sent_ns) == LATENCY_WINDOW_SAMPLES + 1
     assert min(node._odometry_sent_ns) == node.plant.n - LATENCY_WINDOW_SAMPLES
+    node.destroy_node()
+
+
+def test_realtime_plant_holds_clock_and_truth_back_until_the_wrench(ros_context):
+    """Real time, once the controller answers: the tick publishes odometry n alone; /clock
+    t_n and the ground truth follow wrench n, or the next tick when it does not come (not
+    spun: direct calls, every publication logged in order)."""
+    node = PlantNode(context=ros_context,
+                     parameter_overrides=[Parameter("mode", value="realtime"),
+                                          Parameter("h_s", value=H)])
+    log = []
+    for name in ("clock_pub", "truth_pub", "odom_pub", "diag_pub"):
+        def record(msg, name=name):
+            stamp = msg.clock if name == "clock_pub" else msg.header.stamp
+            log.append((name[:-4], rc.sample_index(stamp, H)))
+        setattr(getattr(node, name), "publish", record)
+
+    def wrench(n):
+        node._on_wrench(rc.tau_to_wrench(rc.sample_stamp(n, H), np.zeros(6)),
+                        {"received_timestamp": time.time_ns()})
+
+    def published():
+        out = [entry for entry in log if entry[0] != "diag"]
+        log.clear()
+        return out
+
+    node.started = True
+    node._last_diag_wall_s = np.inf                 # no diagnostics until asked for below
+    node._make_sample()
+    node._publish_sample()                          # before any wrench: all at once
+    assert published() == [("clock", 0), ("truth", 0), ("odom", 0)]
+    wrench(0)
+    node._realtime_tick()
+    assert published() == [("odom", 1)]
+    node._last_diag_wall_s = -np.inf                # due: it goes out with the bookkeeping
+    wrench(1)
+    assert log == [("clock", 1), ("truth", 1), ("diag", 1)]
+    published()
+    node._realtime_tick()
+    assert published() == [("odom", 2)]
+    node._realtime_tick()                           # wrench 2 never came
+    assert published() == [("clock", 2), ("truth", 2), ("odom", 3)]
+    assert node.counters["late_wrenches"] == 1
     node.destroy_node()
 
 
