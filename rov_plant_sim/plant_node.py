@@ -21,12 +21,14 @@ Lock-step protocol (mode = lockstep):
     and publishes a final diagnostic with finished = true; it keeps spinning until shut down.
 Real-time (mode = realtime): the same start condition; then a wall timer at 1/h steps the
 plant with the wrench stamped t_n if it came, else by stale_wrench_policy, and counts
-`late_wrenches` (no wrench stamped t_n by the tick). /clock is published in both modes
-(mission time). Once the controller answers, the tick publishes odometry n alone; /clock t_n,
-the ground truth of n and the due diagnostics follow when the wrench stamped t_n is in, or at
-the next tick when it is not. Their readers (reference, recorders, monitors) then run after
-the control exchange instead of beside it: on 2 cores that took the p99 wrench latency from
-4.4 to 2.4 ms (dds_bench).
+`late_wrenches` (no wrench stamped t_n by the tick). It keeps the latest wrench stamped t_n
+and the one stamped t_(n+1) apart (a controller in failsafe sends its stop stamped t_(n+1));
+others are ignored and counted. /clock is published in both modes (mission time). Once the
+controller answers, the tick publishes odometry n alone; /clock t_n, the ground truth of n
+and the due diagnostics follow when the wrench stamped t_n is in, or at the next tick when
+it is not. Their readers (reference, recorders, monitors) then run after the control
+exchange instead of beside it: on 2 cores that took the p99 wrench latency from 4.4 to
+2.4 ms (dds_bench).
 Wrench latency (both modes): from odometry n handed to DDS to the first wrench stamped t_n
 received by this node (the reader's DDS reception time stamp; the wrench is applied at the
 next tick in real time, at once in lock-step), in a 10 us histogram; its p50, p99 and max are
@@ -97,7 +99,9 @@ class PlantNode(Node):
         self.started = False
         self.finished = False
         self.tau_held = np.zeros(6)
-        self.tau_latest = None          # realtime: (n, tau) of the latest wrench
+        # realtime: the latest wrench stamped t_n and the one stamped t_(n+1), by sample (a
+        # controller in failsafe sends a stop stamped t_(n+1) that must not displace t_n's)
+        self.tau_by_sample = {}
         self.counters = dict(wrenches_received=0, wrenches_ignored=0, wrench_timeouts=0,
                              late_wrenches=0, republished=0, invalid_wrenches=0)
         self.events_applied = []
@@ -264,7 +268,10 @@ class PlantNode(Node):
         self.counters["wrenches_received"] += 1
         self._measure_latency(n, info["received_timestamp"])
         if self.mode == "realtime":
-            self.tau_latest = (n, tau)
+            if not self.plant.n <= n <= self.plant.n + 1:
+                self.counters["wrenches_ignored"] += 1
+                return
+            self.tau_by_sample[n] = tau
             if n == self.plant.n:
                 self._release_held_back()
             return
@@ -312,11 +319,11 @@ class PlantNode(Node):
 
     def _realtime_tick(self) -> None:
         self._release_held_back()       # sample n's wrench did not come
-        if self.tau_latest is None or self.tau_latest[0] != self.plant.n:
+        tau = self.tau_by_sample.pop(self.plant.n, None)
+        if tau is None:
             self.counters["late_wrenches"] += 1
-            self._advance(self._without_wrench())
-        else:
-            self._advance(self.tau_latest[1])
+            tau = self._without_wrench()
+        self._advance(tau)
 
     def _lockstep_watchdog(self, now: float) -> None:
         if now - self._sample_wall_s >= self.get_parameter("wrench_timeout_s").value:

@@ -142,8 +142,8 @@ def test_realtime_plant_holds_clock_and_truth_back_until_the_wrench(ros_context)
             log.append((name[:-4], rc.sample_index(stamp, H)))
         setattr(getattr(node, name), "publish", record)
 
-    def wrench(n):
-        node._on_wrench(rc.tau_to_wrench(rc.sample_stamp(n, H), np.zeros(6)),
+    def wrench(n, tau=np.zeros(6)):
+        node._on_wrench(rc.tau_to_wrench(rc.sample_stamp(n, H), tau),
                         {"received_timestamp": time.time_ns()})
 
     def published():
@@ -168,6 +168,16 @@ def test_realtime_plant_holds_clock_and_truth_back_until_the_wrench(ros_context)
     node._realtime_tick()                           # wrench 2 never came
     assert published() == [("clock", 2), ("truth", 2), ("odom", 3)]
     assert node.counters["late_wrenches"] == 1
+    # wrench 3, then a failsafe's stop stamped t_4 and a stale wrench 1: 3's is applied
+    tau3 = np.array([1.0, 2.0, 3.0, 0.1, 0.2, 0.3])
+    wrench(3, tau3)
+    wrench(4)
+    wrench(1, -tau3)
+    assert node.counters["wrenches_ignored"] == 1
+    node._realtime_tick()
+    np.testing.assert_array_equal(node.tau_held, tau3)
+    node._realtime_tick()                           # the stop stamped t_4 is sample 4's
+    assert node.counters["late_wrenches"] == 1 and not node.tau_by_sample
     node.destroy_node()
 
 
