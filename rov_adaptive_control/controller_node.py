@@ -71,6 +71,7 @@ from std_srvs.srv import Trigger
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from rov_adaptive_control import ros_conversions as rc
+from rov_adaptive_control.endpoints import incompatible_publishers, publisher, subscription
 from rov_adaptive_control.gains import DAAC_BLOCKS, DAC_BLOCKS, TAU2_RULES
 from rov_adaptive_control.kinematics import GimbalLockError
 from rov_adaptive_control.laws import DESIGNS
@@ -148,19 +149,18 @@ class ControllerNode(Node):
         self.use_sim_time = bool(g("use_sim_time"))
         self._clock_ns = None           # newest /clock (sim time), ns
 
-        self.wrench_pub = self.create_publisher(WrenchStamped, g("wrench_topic"), RECORD_QOS)
-        self.state_pub = self.create_publisher(DiagnosticStatus, g("state_topic"), RECORD_QOS)
-        self.diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
-        self.odom_sub = self.create_subscription(Odometry, g("odometry_topic"), self._on_odometry,
-                                                 STREAM_QOS)
-        self.window_sub = self.create_subscription(MultiDOFJointTrajectory, g("window_topic"),
-                                                   self._on_window, WINDOW_QOS)
+        self.wrench_pub = publisher(self, WrenchStamped, g("wrench_topic"), RECORD_QOS)
+        self.state_pub = publisher(self, DiagnosticStatus, g("state_topic"), RECORD_QOS)
+        self.diag_pub = publisher(self, DiagnosticArray, "/diagnostics", 10)
+        self.odom_sub = subscription(self, Odometry, g("odometry_topic"), self._on_odometry,
+                                     STREAM_QOS)
+        self.window_sub = subscription(self, MultiDOFJointTrajectory, g("window_topic"),
+                                       self._on_window, WINDOW_QOS)
         if self.use_sim_time:
-            self.clock_sub = self.create_subscription(ClockMsg, "/clock", self._on_clock,
-                                                      CLOCK_QOS)
+            self.clock_sub = subscription(self, ClockMsg, "/clock", self._on_clock, CLOCK_QOS)
         # The simulated plant says when its run is over: silence after that is not a fault.
-        self.diag_sub = self.create_subscription(DiagnosticArray, "/diagnostics",
-                                                 self._on_diagnostics, 10)
+        self.diag_sub = subscription(self, DiagnosticArray, "/diagnostics",
+                                     self._on_diagnostics, 10)
         self.run_finished = False
         self.arm_srv = self.create_service(Trigger, "~/arm", self._on_arm)
         # One period h: a stale input gives the zero wrench within its timeout plus h.
@@ -605,6 +605,13 @@ class ControllerNode(Node):
         if self._last_input_wall_s is None:
             level = max(level, DiagnosticStatus.WARN)
             notes.append("no odometry yet (nothing but zero is published)")
+        for what, sub in (("odometry", self.odom_sub), ("reference window", self.window_sub)):
+            unheard = incompatible_publishers(self, sub)
+            if unheard:
+                level = max(level, DiagnosticStatus.WARN)
+                notes.append(f"{what} publisher(s) never heard ({sub.topic_name}): "
+                             + "; ".join(unheard))
+                self.get_logger().warn(notes[-1], throttle_duration_sec=5.0)
         refused = sum(self.counters[f"refused_{k}"] for k in REFUSAL_KINDS)
         U_dev = self._estimate_deviation()
         for bad, note in ((refused, f"{refused} inputs refused"),

@@ -23,6 +23,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rclpy.node import Node
 
 from rov_adaptive_control import ros_conversions as rc
+from rov_adaptive_control.endpoints import publisher, subscription
 from rov_adaptive_control.ros_params import STREAM_QOS, declare, run_node
 
 DIAGNOSTICS_PERIOD_S = 1.0
@@ -69,10 +70,10 @@ class FaultRelay(Node):
         self.held = []                  # [arrivals left, serialized message], oldest first
         self.counters = dict(received=0, forwarded=0, dropped=0, delayed=0, duplicated=0,
                              reordered=0)
-        self.pub = self.create_publisher(msg_type, g("output_topic"), STREAM_QOS)
-        self.diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
-        self.sub = self.create_subscription(msg_type, g("input_topic"), self._on_message,
-                                            STREAM_QOS, raw=True)
+        self.pub = publisher(self, msg_type, g("output_topic"), STREAM_QOS)
+        self.diag_pub = publisher(self, DiagnosticArray, "/diagnostics", 10)
+        self.sub = subscription(self, msg_type, g("input_topic"), self._on_message, STREAM_QOS,
+                                raw=True)
         self.timer = self.create_timer(DIAGNOSTICS_PERIOD_S, self._publish_diagnostics)
         self.get_logger().info(
             f"fault_relay: {g('input_topic')} -> {g('output_topic')} ({g('message_type')}), "

@@ -262,6 +262,7 @@ def _make_monitor_class():
     from rclpy.qos import QoSProfile
 
     from rov_adaptive_control import ros_conversions as rc
+    from rov_adaptive_control.endpoints import subscription
     from rov_adaptive_control.metrics import error_norms, is_bounded, summarize
     from rov_adaptive_control.reference import make_path
     from rov_adaptive_control.ros_params import RECORD_QOS
@@ -292,12 +293,13 @@ def _make_monitor_class():
             self.wall_first = None
             qos = QoSProfile(depth=RECORD_QOS.depth, reliability=RECORD_QOS.reliability,
                              durability=RECORD_QOS.durability, history=RECORD_QOS.history)
-            self.create_subscription(Odometry, "/rov/reference", self._on_reference, qos)
-            self.create_subscription(WrenchStamped, "/rov/wrench", self._on_wrench, qos)
-            self.create_subscription(DiagnosticStatus, "/rov/controller/state", self._on_state,
-                                     qos)
-            self.create_subscription(DiagnosticArray, "/diagnostics", self._on_diag, 50)
-            self.create_subscription(Odometry, "/rov/odometry/ground_truth", self._on_truth, qos)
+            for msg_type, topic, callback, depth in (
+                    (Odometry, "/rov/reference", self._on_reference, qos),
+                    (WrenchStamped, "/rov/wrench", self._on_wrench, qos),
+                    (DiagnosticStatus, "/rov/controller/state", self._on_state, qos),
+                    (DiagnosticArray, "/diagnostics", self._on_diag, 50),
+                    (Odometry, "/rov/odometry/ground_truth", self._on_truth, qos)):
+                subscription(self, msg_type, topic, callback, depth)
 
         def _on_truth(self, msg):
             n = rc.sample_index(msg.header.stamp, self.h_s)

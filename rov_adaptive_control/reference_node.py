@@ -26,6 +26,7 @@ from rosgraph_msgs.msg import Clock
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from rov_adaptive_control import ros_conversions as rc
+from rov_adaptive_control.endpoints import publisher, subscription
 from rov_adaptive_control.reference import PATH_NAMES, make_path
 from rov_adaptive_control.ros_params import CLOCK_QOS, LATCHED_QOS, RECORD_QOS, declare, run_node
 
@@ -62,15 +63,14 @@ class ReferenceNode(Node):
         self.skipped = 0                # /clock samples missed, their references caught up
         self.last_n = None
 
-        self.ref_pub = self.create_publisher(Odometry, g("reference_topic"), RECORD_QOS)
-        self.window_pub = self.create_publisher(MultiDOFJointTrajectory, g("window_topic"),
-                                                RECORD_QOS)
-        self.path_pub = self.create_publisher(Path, g("path_topic"), LATCHED_QOS)
+        self.ref_pub = publisher(self, Odometry, g("reference_topic"), RECORD_QOS)
+        self.window_pub = publisher(self, MultiDOFJointTrajectory, g("window_topic"), RECORD_QOS)
+        self.path_pub = publisher(self, Path, g("path_topic"), LATCHED_QOS)
         self.path_pub.publish(rc.polyline_to_path(rc.seconds_to_stamp(0.0),
                                                   self.path.polyline(g("path_ds_m"))))
         self.follows_clock = bool(g("use_sim_time"))
         if self.follows_clock:
-            self.clock_sub = self.create_subscription(Clock, "/clock", self._on_clock, CLOCK_QOS)
+            self.clock_sub = subscription(self, Clock, "/clock", self._on_clock, CLOCK_QOS)
             self.timer = None
         else:
             self._tick = 0

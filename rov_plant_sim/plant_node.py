@@ -50,6 +50,7 @@ from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 
 from rov_adaptive_control import ros_conversions as rc
+from rov_adaptive_control.endpoints import incompatible_publishers, publisher, subscription
 from rov_adaptive_control.latency import LatencyHistogram
 from rov_adaptive_control.reference import PATH_NAMES, make_path
 from rov_adaptive_control.ros_params import (CLOCK_QOS, RECORD_QOS, STREAM_QOS, check_vector, declare,
@@ -88,13 +89,13 @@ class PlantNode(Node):
         self.sigma_eta = np.asarray(self.noise.sigma_eta) if self.noise.enabled else np.zeros(6)
         self.sigma_nu = np.asarray(self.noise.sigma_nu) if self.noise.enabled else np.zeros(6)
 
-        self.odom_pub = self.create_publisher(Odometry, p["odometry_topic"], STREAM_QOS)
-        self.truth_pub = self.create_publisher(Odometry, p["ground_truth_topic"], RECORD_QOS)
-        self.diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
-        self.clock_pub = self.create_publisher(Clock, "/clock", CLOCK_QOS) \
+        self.odom_pub = publisher(self, Odometry, p["odometry_topic"], STREAM_QOS)
+        self.truth_pub = publisher(self, Odometry, p["ground_truth_topic"], RECORD_QOS)
+        self.diag_pub = publisher(self, DiagnosticArray, "/diagnostics", 10)
+        self.clock_pub = publisher(self, Clock, "/clock", CLOCK_QOS) \
             if p["publish_clock"] else None
-        self.wrench_sub = self.create_subscription(WrenchStamped, p["wrench_topic"],
-                                                   self._on_wrench, STREAM_QOS)
+        self.wrench_sub = subscription(self, WrenchStamped, p["wrench_topic"], self._on_wrench,
+                                       STREAM_QOS)
 
         self.started = False
         self.finished = False
@@ -340,8 +341,13 @@ class PlantNode(Node):
 
     def diagnostic_status(self, final: bool = False) -> DiagnosticStatus:
         bad = self.counters["wrench_timeouts"] + self.counters["late_wrenches"]
-        level = DiagnosticStatus.WARN if bad else DiagnosticStatus.OK
         message = "finished" if self.finished else ("running" if self.started else "waiting")
+        unheard = incompatible_publishers(self, self.wrench_sub)
+        if unheard:
+            message += (f"; wrench publisher(s) never heard ({self.wrench_sub.topic_name}): "
+                        + "; ".join(unheard))
+            self.get_logger().warn(message, throttle_duration_sec=5.0)
+        level = DiagnosticStatus.WARN if bad or unheard else DiagnosticStatus.OK
         items = [("mode", self.mode), ("sample", self.plant.n), ("t_s", rc.fmt(self.plant.t_s)),
                  ("steps", self.steps), ("started", self.started),
                  ("finished", self.finished), ("final", final),

@@ -9,12 +9,15 @@ from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry, Path
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.topic_endpoint_info import TopicEndpointInfo
 from rosgraph_msgs.msg import Clock
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from conftest import parameter_client, wait_future
 from rov_adaptive_control import ros_conversions as rc
 from rov_adaptive_control.controller_node import ControllerNode
+from rov_adaptive_control.endpoints import incompatible_publishers, subscription
 from rov_adaptive_control.metrics import error_norms, summarize
 from rov_adaptive_control.reference import make_path
 from rov_adaptive_control.reference_node import ReferenceNode
@@ -179,6 +182,46 @@ def test_realtime_plant_holds_clock_and_truth_back_until_the_wrench(ros_context)
     node._realtime_tick()                           # the stop stamped t_4 is sample 4's
     assert node.counters["late_wrenches"] == 1 and not node.tau_by_sample
     node.destroy_node()
+
+
+def test_incompatible_publishers_names_type_and_qos_mismatches_only(ros_context):
+    """The graph check that stands in for rclpy's event handlers, on a graph of three
+    publishers: one that matches, one of another type, one best-effort to a reliable reader."""
+    node = Node("endpoint_check", context=ros_context)
+    sub = subscription(node, Odometry, "/rov/odometry", lambda _msg: None, STREAM_QOS)
+    best_effort = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
+    graph = [TopicEndpointInfo(node_name=name, node_namespace="/", topic_type=kind,
+                               qos_profile=qos)
+             for name, kind, qos in (("good", "nav_msgs/msg/Odometry", STREAM_QOS),
+                                     ("typo", "nav_msgs/msg/Path", STREAM_QOS),
+                                     ("lossy", "nav_msgs/msg/Odometry", best_effort))]
+    node.get_publishers_info_by_topic = lambda topic: graph if topic == "/rov/odometry" else []
+    found = incompatible_publishers(node, sub)
+    assert len(found) == 2
+    assert found[0] == "/typo: type nav_msgs/msg/Path, not nav_msgs/msg/Odometry"
+    assert found[1].startswith("/lossy: ") and "reliab" in found[1].lower()
+    assert sub.event_handlers == []
+    node.destroy_node()
+
+
+@pytest.mark.timeout(60)
+def test_controller_health_names_an_odometry_publisher_it_cannot_hear(spinner, inbox):
+    node = ControllerNode(context=spinner.context)
+    assert all(e.event_handlers == [] for e in (node.odom_sub, node.window_sub, node.wrench_pub,
+                                                node.state_pub))
+    test = Node("lossy_odometry", context=spinner.context)
+    test.create_publisher(Odometry, "/rov/odometry",
+                          QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT))
+    test.create_subscription(DiagnosticArray, "/diagnostics", inbox.callback("diag"), 50)
+    spinner.add(test)
+    spinner.add(node)
+
+    def controller_notes(ib):
+        return [s.message for m in ib.get("diag") for s in m.status
+                if s.name == "adaptive_controller" and "never heard" in s.message]
+    inbox.wait(controller_notes, what="the controller's note on the lossy publisher")
+    note = controller_notes(inbox)[0]
+    assert "odometry publisher(s) never heard (/rov/odometry): /lossy_odometry: " in note
 
 
 @pytest.mark.timeout(120)
