@@ -15,8 +15,8 @@ publishes the reference and the window for n. Otherwise a wall timer at 1/h publ
 n = 0, 1, 2, ... stamped n h (mission time since the node started).
 A /clock sample lost on the way (this node more than the /clock depth behind, in real-time
 mode) still gets its /rov/reference, published when the next /clock arrives.
-Ordering in lock-step: the window published at t_(n-1) already covers t_n and t_(n+1)
-(window_samples >= 3), and the controller in any case waits until it holds the reference for
+Ordering: the window published at t_(n-1) already covers t_n and t_(n+1) (window_samples
+>= 3; in real time the plant publishes /clock t_n only after wrench n), and the controller in any case waits until it holds the reference for
 both t_n and t_(n+1) before it answers odometry n, so the result never depends on which
 message arrives first.
 """
@@ -45,7 +45,8 @@ class ReferenceNode(Node):
                 + ", ".join(PATH_NAMES), **ro)
         declare(self, "h_s", 0.05, "sampling period h, s", lo=1e-4, hi=10.0, **ro)
         declare(self, "window_samples", 10, "samples per reference window (t_n ... "
-                "t_(n+k-1)); at least 2 (the law needs t_n and t_(n+1))", lo=2, hi=10000, **ro)
+                "t_(n+k-1)); at least 3: odometry n finds t_n and t_(n+1) in the window of "
+                "t_(n-1) (in real time /clock t_n follows wrench n)", lo=3, hi=10000, **ro)
         declare(self, "path_ds_m", 0.5, "spacing of the published nav_msgs/Path, m", lo=1e-3,
                 hi=1e3, **ro)
         declare(self, "reference_topic", "/rov/reference", "eta_r and v_r (nav_msgs/Odometry)",

@@ -269,7 +269,7 @@ def test_reference_node_follows_clock_and_serves_window_reference_and_path(spinn
 
     client = parameter_client(spinner, "reference_path")
     d = describe(client, ["window_samples", "h_s", "path"])
-    assert d["window_samples"].read_only and d["window_samples"].integer_range[0].from_value == 2
+    assert d["window_samples"].read_only and d["window_samples"].integer_range[0].from_value == 3
     assert d["h_s"].read_only
 
 
