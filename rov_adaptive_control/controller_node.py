@@ -310,7 +310,9 @@ class ControllerNode(Node):
 
     # --- failsafe -------------------------------------------------------------------------
     def _wall_s(self) -> float:
-        return self._steady.now().nanoseconds * 1e-9
+        # CLOCK_MONOTONIC, the steady clock of the watchdog timer, without the cost of an
+        # rclpy Time object per call (three calls per sample)
+        return time.monotonic()
 
     def trip(self, reason: str) -> None:
         """Latch the failsafe: zero wrench from now on until ~/arm."""
@@ -479,7 +481,7 @@ class ControllerNode(Node):
         started = time.perf_counter()
         try:
             tau = self.law.step(n * self.h_s, eta_m, nu_m, self._refs[n], self._refs[n + 1])
-            fault = "" if np.all(np.isfinite(tau)) and np.all(np.isfinite(self.law.U)) else \
+            fault = "" if np.isfinite(tau).all() and np.isfinite(self.law.U).all() else \
                 "the law gave a non-finite wrench or estimates"
             deviation = self._estimate_deviation()
             if not fault and deviation > self._value("max_estimate_deviation"):

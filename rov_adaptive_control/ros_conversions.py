@@ -161,8 +161,8 @@ def odometry_to_state(msg: Odometry) -> tuple:
     p = msg.pose.pose.position
     nu = twist_to_vector6(msg.twist.twist)
     if not (math.isfinite(p.x) and math.isfinite(p.y) and math.isfinite(p.z)
-            and np.all(np.isfinite(nu)) and np.all(np.isfinite(msg.pose.covariance))
-            and np.all(np.isfinite(msg.twist.covariance))):
+            and np.isfinite(nu).all() and np.isfinite(msg.pose.covariance).all()
+            and np.isfinite(msg.twist.covariance).all()):
         raise InputError("non_finite", "odometry holds non-finite values")
     return pose_to_eta(msg.pose.pose), nu
 
