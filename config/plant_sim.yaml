@@ -15,5 +15,6 @@ plant_sim:
     wrench_timeout_s: 30.0     # lockstep: wall s before holding the previous wrench (counted)
     republish_period_s: 1.0    # lockstep: re-publish sample n while its wrench is missing
     min_ground_truth_subscribers: 0
+    min_odometry_subscribers: 1
     stale_wrench_policy: zero  # zero | hold: thrust over a sample without its wrench
     publish_clock: true

@@ -99,7 +99,9 @@ def node_commands(args, config_dir: Path) -> dict:
                                f"mass_events:={'true' if args.mass_events == 'on' else 'false'}",
                                # the monitor, and the recorder: sample 0 waits for both
                                "min_ground_truth_subscribers:="
-                               f"{1 + (args.record is not None)}"],
+                               f"{1 + (args.record is not None)}",
+                               # the controller, and the recorder
+                               f"min_odometry_subscribers:={1 + (args.record is not None)}"],
         "reference_path": common + [f"path:={args.path}"],
         "adaptive_controller": common + [f"design:={args.design}"],
     }
@@ -291,15 +293,25 @@ def _make_monitor_class():
             self.k = 0
             self.wall_start = time.perf_counter()
             self.wall_first = None
-            qos = QoSProfile(depth=RECORD_QOS.depth, reliability=RECORD_QOS.reliability,
-                             durability=RECORD_QOS.durability, history=RECORD_QOS.history)
-            for msg_type, topic, callback, depth in (
-                    (Odometry, "/rov/reference", self._on_reference, qos),
-                    (WrenchStamped, "/rov/wrench", self._on_wrench, qos),
-                    (DiagnosticStatus, "/rov/controller/state", self._on_state, qos),
-                    (DiagnosticArray, "/diagnostics", self._on_diag, 50),
-                    (Odometry, "/rov/odometry/ground_truth", self._on_truth, qos)):
-                subscription(self, msg_type, topic, callback, depth)
+            self.qos = QoSProfile(depth=RECORD_QOS.depth, reliability=RECORD_QOS.reliability,
+                                  durability=RECORD_QOS.durability, history=RECORD_QOS.history)
+            self.streams = [subscription(self, msg_type, topic, callback, self.qos)
+                            for msg_type, topic, callback in (
+                                (Odometry, "/rov/reference", self._on_reference),
+                                (WrenchStamped, "/rov/wrench", self._on_wrench),
+                                (DiagnosticStatus, "/rov/controller/state", self._on_state))]
+            subscription(self, DiagnosticArray, "/diagnostics", self._on_diag, 50)
+            # The plant starts when this node reads its ground truth. That reader comes only
+            # once the others have matched their writers, so that none of them joins so late
+            # (at ~400 samples/s in lock-step) that sample 0 has left the writer's history.
+            self.truth_sub = None
+            self.truth_timer = self.create_timer(0.02, self._subscribe_truth_when_matched)
+
+        def _subscribe_truth_when_matched(self):
+            if all(s.get_publisher_count() > 0 for s in self.streams):
+                self.truth_sub = subscription(self, Odometry, "/rov/odometry/ground_truth",
+                                              self._on_truth, self.qos)
+                self.destroy_timer(self.truth_timer)
 
         def _on_truth(self, msg):
             n = rc.sample_index(msg.header.stamp, self.h_s)

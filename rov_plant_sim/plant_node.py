@@ -6,8 +6,8 @@ Publishes the measured state (/rov/odometry), the true state (/rov/odometry/grou
 Lock-step protocol (mode = lockstep):
   * start: wait until the controller (a subscriber of odometry and a publisher of the wrench),
     the reference (a subscriber of /clock, a publisher of every topic in start_publishers) and
-    min_ground_truth_subscribers readers of the ground truth are matched, then publish
-    sample 0;
+    min_ground_truth_subscribers readers of the ground truth (min_odometry_subscribers of the
+    measured state) are matched, then publish sample 0;
   * at sample n: publish /clock = t_n, the ground truth, then the measurement of sample n
     (noise drawn once per sample: 6 eta then 6 nu draws, as simulate() does);
   * advance to t_(n+1) (plant.step with that wrench held, ZOH) only when the wrench stamped
@@ -150,6 +150,9 @@ class PlantNode(Node):
              "while its wrench is missing", {}, 1e-3, 3600.0, ""),
             ("min_ground_truth_subscribers", 0, "wait for this many ground-truth "
              "readers before sample 0", ro, 0, 100, ""),
+            ("min_odometry_subscribers", 1, "wait for this many readers of the measured "
+             "state before sample 0 (the controller, and a recorder that must hold sample 0)",
+             ro, 1, 100, ""),
             ("start_publishers", ["/rov/reference/window"], "topics that must have "
              "a publisher before sample 0", ro, None, None, ""),
             ("stale_wrench_policy", "zero", "wrench over a sample without a wrench stamped "
@@ -184,8 +187,9 @@ class PlantNode(Node):
 
     def _peers_ready(self) -> tuple:
         missing = []
-        if self.odom_pub.get_subscription_count() < 1:
-            missing.append("odometry subscriber (controller)")
+        need_odometry = self.get_parameter("min_odometry_subscribers").value
+        if self.odom_pub.get_subscription_count() < need_odometry:
+            missing.append(f"{need_odometry} odometry subscriber(s) (controller)")
         if self.wrench_sub.get_publisher_count() < 1:
             missing.append("wrench publisher (controller)")
         if self.clock_pub is not None and self.clock_pub.get_subscription_count() < 1:

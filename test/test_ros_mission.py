@@ -43,7 +43,7 @@ def assert_gone(pids):
 
 @pytest.mark.timeout(150)
 def test_killed_node_stops_the_others_and_exits_nonzero_naming_it(run_mission):
-    proc, out = run_mission("--duration", "300")
+    proc, out = run_mission("--duration", "3600")   # still running when the test acts
     wait_for_progress(proc, lines_of(proc.stdout))
     pids = json.loads((out / "pids.json").read_text())
     assert set(CHILDREN) <= set(pids)
@@ -56,7 +56,7 @@ def test_killed_node_stops_the_others_and_exits_nonzero_naming_it(run_mission):
 
 @pytest.mark.timeout(150)
 def test_sigint_stops_everything_cleanly(run_mission):
-    proc, out = run_mission("--duration", "300")
+    proc, out = run_mission("--duration", "3600")   # still running when the test acts
     wait_for_progress(proc, lines_of(proc.stdout))
     pids = json.loads((out / "pids.json").read_text())
     proc.send_signal(signal.SIGINT)

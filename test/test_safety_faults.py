@@ -108,7 +108,7 @@ def test_relay_faults_in_realtime_stay_safe_and_bounded(spinner, inbox, capsys):
 
 @pytest.mark.timeout(150)
 def test_mission_with_a_killed_plant_exits_nonzero_naming_it(run_mission):
-    proc, out = run_mission("--duration", "300")
+    proc, out = run_mission("--duration", "3600")   # still running when the test acts
     wait_for_progress(proc, lines_of(proc.stdout))
     pids = json.loads((out / "pids.json").read_text())
     os.kill(pids["plant_sim"], signal.SIGKILL)
