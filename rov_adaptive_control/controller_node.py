@@ -71,7 +71,7 @@ from std_srvs.srv import Trigger
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from rov_adaptive_control import ros_conversions as rc
-from rov_adaptive_control.endpoints import incompatible_publishers, publisher, subscription
+from rov_adaptive_control.endpoints import publisher, subscription, unheard_note
 from rov_adaptive_control.gains import DAAC_BLOCKS, DAC_BLOCKS, TAU2_RULES
 from rov_adaptive_control.kinematics import GimbalLockError
 from rov_adaptive_control.laws import DESIGNS
@@ -608,12 +608,10 @@ class ControllerNode(Node):
             level = max(level, DiagnosticStatus.WARN)
             notes.append("no odometry yet (nothing but zero is published)")
         for what, sub in (("odometry", self.odom_sub), ("reference window", self.window_sub)):
-            unheard = incompatible_publishers(self, sub)
-            if unheard:
+            note = unheard_note(self, what, sub)
+            if note:
                 level = max(level, DiagnosticStatus.WARN)
-                notes.append(f"{what} publisher(s) never heard ({sub.topic_name}): "
-                             + "; ".join(unheard))
-                self.get_logger().warn(notes[-1], throttle_duration_sec=5.0)
+                notes.append(note)
         refused = sum(self.counters[f"refused_{k}"] for k in REFUSAL_KINDS)
         U_dev = self._estimate_deviation()
         for bad, note in ((refused, f"{refused} inputs refused"),

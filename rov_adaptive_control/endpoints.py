@@ -46,3 +46,14 @@ def incompatible_publishers(node, sub) -> list:
         if compatibility == QoSCompatibility.ERROR:
             found.append(f"{who}: {reason}")
     return found
+
+
+def unheard_note(node, what: str, sub) -> str:
+    """The health note on sub's unheard publishers (incompatible_publishers), also logged
+    (throttled); '' when there are none. what names the input ("odometry", "wrench")."""
+    unheard = incompatible_publishers(node, sub)
+    if not unheard:
+        return ""
+    note = f"{what} publisher(s) never heard ({sub.topic_name}): " + "; ".join(unheard)
+    node.get_logger().warn(note, throttle_duration_sec=5.0)
+    return note

@@ -50,7 +50,7 @@ from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 
 from rov_adaptive_control import ros_conversions as rc
-from rov_adaptive_control.endpoints import incompatible_publishers, publisher, subscription
+from rov_adaptive_control.endpoints import publisher, subscription, unheard_note
 from rov_adaptive_control.latency import LatencyHistogram
 from rov_adaptive_control.reference import PATH_NAMES, make_path
 from rov_adaptive_control.ros_params import (CLOCK_QOS, RECORD_QOS, STREAM_QOS, check_vector, declare,
@@ -346,11 +346,9 @@ class PlantNode(Node):
     def diagnostic_status(self, final: bool = False) -> DiagnosticStatus:
         bad = self.counters["wrench_timeouts"] + self.counters["late_wrenches"]
         message = "finished" if self.finished else ("running" if self.started else "waiting")
-        unheard = incompatible_publishers(self, self.wrench_sub)
+        unheard = unheard_note(self, "wrench", self.wrench_sub)
         if unheard:
-            message += (f"; wrench publisher(s) never heard ({self.wrench_sub.topic_name}): "
-                        + "; ".join(unheard))
-            self.get_logger().warn(message, throttle_duration_sec=5.0)
+            message += "; " + unheard
         level = DiagnosticStatus.WARN if bad or unheard else DiagnosticStatus.OK
         items = [("mode", self.mode), ("sample", self.plant.n), ("t_s", rc.fmt(self.plant.t_s)),
                  ("steps", self.steps), ("started", self.started),
