@@ -261,7 +261,6 @@ def _make_monitor_class():
     from geometry_msgs.msg import WrenchStamped
     from nav_msgs.msg import Odometry
     from rclpy.node import Node
-    from rclpy.qos import QoSProfile
 
     from rov_adaptive_control import ros_conversions as rc
     from rov_adaptive_control.endpoints import subscription
@@ -293,9 +292,7 @@ def _make_monitor_class():
             self.k = 0
             self.wall_start = time.perf_counter()
             self.wall_first = None
-            self.qos = QoSProfile(depth=RECORD_QOS.depth, reliability=RECORD_QOS.reliability,
-                                  durability=RECORD_QOS.durability, history=RECORD_QOS.history)
-            self.streams = [subscription(self, msg_type, topic, callback, self.qos)
+            self.streams = [subscription(self, msg_type, topic, callback, RECORD_QOS)
                             for msg_type, topic, callback in (
                                 (Odometry, "/rov/reference", self._on_reference),
                                 (WrenchStamped, "/rov/wrench", self._on_wrench),
@@ -304,13 +301,12 @@ def _make_monitor_class():
             # The plant starts when this node reads its ground truth. That reader comes only
             # once the others have matched their writers, so that none of them joins so late
             # (at ~400 samples/s in lock-step) that sample 0 has left the writer's history.
-            self.truth_sub = None
             self.truth_timer = self.create_timer(0.02, self._subscribe_truth_when_matched)
 
         def _subscribe_truth_when_matched(self):
             if all(s.get_publisher_count() > 0 for s in self.streams):
-                self.truth_sub = subscription(self, Odometry, "/rov/odometry/ground_truth",
-                                              self._on_truth, self.qos)
+                subscription(self, Odometry, "/rov/odometry/ground_truth", self._on_truth,
+                             RECORD_QOS)
                 self.destroy_timer(self.truth_timer)
 
         def _on_truth(self, msg):
