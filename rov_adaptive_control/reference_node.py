@@ -16,9 +16,9 @@ n = 0, 1, 2, ... stamped n h (mission time since the node started).
 A /clock sample lost on the way (this node more than the /clock depth behind, in real-time
 mode) still gets its /rov/reference, published when the next /clock arrives.
 Ordering: the window published at t_(n-1) already covers t_n and t_(n+1) (window_samples
->= 3; in real time the plant publishes /clock t_n only after wrench n), and the controller in any case waits until it holds the reference for
-both t_n and t_(n+1) before it answers odometry n, so the result never depends on which
-message arrives first.
+>= 3; in real time the plant publishes /clock t_n only after wrench n), and the controller
+in any case waits until it holds the reference for both t_n and t_(n+1) before it answers
+odometry n, so the result never depends on which message arrives first.
 """
 from nav_msgs.msg import Odometry, Path
 from rclpy.node import Node
