@@ -181,7 +181,7 @@ def _run_in_domain(args, out: Path, config_dir: Path, domain: int) -> int:
     import rclpy
 
     from rov_adaptive_control.ros_params import freeze_startup_objects
-    from rclpy.executors import SingleThreadedExecutor
+    from rov_adaptive_control.lean_executor import LeanExecutor
     from rclpy.signals import SignalHandlerOptions
 
     stop = {"signal": None}
@@ -196,7 +196,7 @@ def _run_in_domain(args, out: Path, config_dir: Path, domain: int) -> int:
                signal_handler_options=SignalHandlerOptions.NO)
     monitor = MissionMonitor(args, context=context)
     freeze_startup_objects()
-    executor = SingleThreadedExecutor(context=context)
+    executor = LeanExecutor(context=context)
     executor.add_node(monitor)
     from rov_adaptive_control.recorder_node import MissionTaps
     say = (lambda *_: None) if args.quiet else (lambda s: print(s, flush=True))

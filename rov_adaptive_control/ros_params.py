@@ -11,6 +11,7 @@ from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescri
 from rclpy.executors import ExternalShutdownException
 from rclpy.parameter import Parameter
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy)
+from rov_adaptive_control.lean_executor import LeanExecutor
 
 # Reliable, volatile, deep enough that real-time mode never blocks on one slow reader.
 STREAM_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=50,
@@ -117,7 +118,7 @@ def run_node(node_class, args=None) -> None:
     node = node_class()
     freeze_startup_objects()
     try:
-        rclpy.spin(node)
+        rclpy.spin(node, LeanExecutor())
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:

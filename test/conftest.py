@@ -40,13 +40,14 @@ def ros_context(ros_domain):
 
 
 class Spinner:
-    """A SingleThreadedExecutor spinning the added nodes in a daemon thread."""
+    """The nodes' executor (LeanExecutor, as run_node uses) spinning the added nodes in a
+    daemon thread."""
 
     def __init__(self, context):
-        from rclpy.executors import SingleThreadedExecutor
+        from rov_adaptive_control.lean_executor import LeanExecutor
 
         self.context = context
-        self.executor = SingleThreadedExecutor(context=context)
+        self.executor = LeanExecutor(context=context)
         self.nodes = []
         self.thread = None
 
