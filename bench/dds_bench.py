@@ -3,10 +3,11 @@
 Every run is one `rov-mission` (plant_sim, reference_path, adaptive_controller and the mission
 monitor as separate processes) with ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST and its own
 ROS_DOMAIN_ID from domain_coordinator.domain_id(). This process joins that domain with a probe
-node (best-effort readers, so that the plant's reliable writers never wait on it) and, where
-needed, reads /proc/<pid>/status of the node processes named in DIR/pids.json. Every figure is
-taken `--repeats` times and reported as {median, min, max} over the repeats (the machine is
-shared: read the medians, and the spread as the noise; the load average is reported).
+node (a best-effort /clock reader, so that the plant's reliable writer never waits on it, and
+a reliable /diagnostics reader) and, where needed, reads /proc/<pid>/status of the node
+processes named in DIR/pids.json. Every figure is taken `--repeats` times and reported as
+{median, min, max} over the repeats (the machine is shared: read the medians, and the spread
+as the noise; the load average is reported).
 
   lockstep_samples_per_s : lock-step loop rate, samples/s. From the probe's /clock readers:
     (n_last - n_first) / (t_recv(n_last) - t_recv(n_first)), t_recv the DDS reception time
@@ -76,6 +77,10 @@ def _make_probe(context):
 
     qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                      reliability=ReliabilityPolicy.BEST_EFFORT)
+    # Reliable: the plant's final /diagnostics may go out only once before rov-mission stops
+    # the plant, and a real-time run once ended without the probe having it. 1 Hz, off the loop.
+    diag_qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
+                          reliability=ReliabilityPolicy.RELIABLE)
 
     class Probe(Node):
         def __init__(self, h_s: float, clock: bool):
@@ -86,7 +91,8 @@ def _make_probe(context):
             # No /clock reader in real time: the probe shares the 2 cores with the loop.
             if clock:
                 self.create_subscription(Clock, "/clock", self._on_clock, qos)
-            self.create_subscription(DiagnosticArray, "/diagnostics", self._on_diag, qos)
+            self.create_subscription(DiagnosticArray, "/diagnostics", self._on_diag,
+                                     diag_qos)
 
         def latest_sample(self) -> int:
             return max(self.clock_recv_ns, default=-1)
