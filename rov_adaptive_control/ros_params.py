@@ -113,7 +113,8 @@ def freeze_startup_objects() -> None:
 
 
 def run_node(node_class, args=None) -> None:
-    """main() body of every node, as ros2/demos demo_nodes_py talker does it."""
+    """main() body of every node, as ros2/demos demo_nodes_py talker does it, spun by
+    LeanExecutor (rclpy's SingleThreadedExecutor with a short hot path)."""
     rclpy.init(args=args)
     node = node_class()
     freeze_startup_objects()
