@@ -3,11 +3,11 @@
 On every wake rclpy's SingleThreadedExecutor gathers every entity of every node into a new
 wait set and wraps each ready callback in a Task, all in Python. Here the wait set is built
 once, and again only after the executor's guard condition fired: rclpy triggers it whenever
-a node creates or destroys an entity and when a node is added or removed. Ready subscriptions are taken and
-their callbacks called directly, then ready timers. Anything else that is ready is handed to
-SingleThreadedExecutor and served exactly as before: a service (the parameter services), a
-client, a guard condition, a waitable, a task, a coroutine callback. Callbacks still run one
-at a time, in the spinning thread.
+a node creates or destroys an entity and when a node is added or removed. Ready
+subscriptions are taken and their callbacks called directly, then ready timers. Anything
+else that is ready is handed to SingleThreadedExecutor and served exactly as before: a
+service (the parameter services), a client, a guard condition, a waitable, a task, a
+coroutine callback. Callbacks still run one at a time, in the spinning thread.
 """
 import inspect
 
@@ -136,7 +136,7 @@ class LeanExecutor(SingleThreadedExecutor):
         try:
             with timer.handle:
                 if not timer.handle.is_timer_ready():
-                    return                  # cancelled: rcl reports it ready all the same
+                    return                  # cancelled by a callback earlier in this wake
                 timer.handle.call_timer()
         except InvalidHandle:
             return
