@@ -102,18 +102,14 @@ class LeanExecutor(SingleThreadedExecutor):
                 guard._executor_triggered = True    # the base executor re-triggers it
             elif pointer == self._executor_guard:
                 self._stale = True  # a node or an entity was added or removed
-        for pointer in wait_set.get_ready_entities("subscription"):
-            sub = self._subs.get(pointer)
-            if sub is None:
-                others = True
-            else:
-                self._take_and_call(sub)
-        for pointer in wait_set.get_ready_entities("timer"):
-            timer = self._timers.get(pointer)
-            if timer is None:
-                others = True
-            else:
-                self._call_timer(timer)
+        for kind, served, call in (("subscription", self._subs, self._take_and_call),
+                                   ("timer", self._timers, self._call_timer)):
+            for pointer in wait_set.get_ready_entities(kind):
+                entity = served.get(pointer)
+                if entity is None:
+                    others = True
+                else:
+                    call(entity)
         if others:
             self._serve_others()
 

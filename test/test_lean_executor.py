@@ -165,3 +165,37 @@ def test_timer_cancelled_by_a_callback_of_the_same_wake(ros_context):
     assert got and not ticks and timer.is_canceled()
     executor.shutdown(timeout_sec=10.0)
     node.destroy_node()
+
+
+def test_subscription_created_in_a_wake_that_also_serves_the_base_path(ros_context):
+    """A callback creates a subscription in a wake in which a guard condition goes to the
+    base executor as well (its own wait then sees the executor's wake-up first): the new
+    subscription is served all the same."""
+    from rclpy.node import Node
+
+    from rov_adaptive_control.lean_executor import LeanExecutor
+
+    executor = LeanExecutor(context=ros_context)
+    node = Node("lean_create_and_guard", context=ros_context)
+    executor.add_node(node)
+    guard_calls, late = [], []
+    guard = node.create_guard_condition(lambda: guard_calls.append(1))
+    node.create_subscription(
+        Int32, "lean_first",
+        lambda _m: node.create_subscription(Int32, "lean_second", late.append, 10), 10)
+    first = node.create_publisher(Int32, "lean_first", 10)
+    second = node.create_publisher(Int32, "lean_second", 10)
+    wait_until(lambda: first.get_subscription_count() == 1, "the first reader matched")
+    executor.spin_once(timeout_sec=0)           # the wake-ups of the set-up are served
+    guard.trigger()
+    first.publish(Int32(data=1))    # same process: in the reader's history when this returns
+    executor.spin_once(timeout_sec=DEADLINE_S)
+    assert guard_calls, "the guard condition was served in the same wake"
+    wait_until(lambda: second.get_subscription_count() == 1, "the second reader matched")
+    end = time.monotonic() + DEADLINE_S
+    while not late and time.monotonic() < end:
+        second.publish(Int32(data=2))
+        executor.spin_once(timeout_sec=0.05)
+    assert late, "the subscription created by a callback was never served"
+    executor.shutdown(timeout_sec=10.0)
+    node.destroy_node()
