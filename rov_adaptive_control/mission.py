@@ -231,7 +231,7 @@ def _run_in_domain(args, out: Path, config_dir: Path, domain: int) -> int:
                 break
             if wall_end is not None and time.monotonic() > wall_end:
                 print(f"rov-mission: deadline of {args.timeout} s passed at t = "
-                      f"{monitor.sim_time_s():.2f} s", file=sys.stderr)
+                      f"{monitor.sim_time_s():.2f} s; {monitor.held_line()}", file=sys.stderr)
                 code = EXIT_DEADLINE
                 break
             if time.monotonic() - last_print > 2.0:
@@ -394,6 +394,15 @@ def _make_monitor_class():
 
         def sim_time_s(self) -> float:
             return self.k * self.h_s
+
+        def held_line(self) -> str:
+            """What the monitor holds beyond sample k, by stream: why k does not advance."""
+            held = {"ground truth": self.truth, "reference": self.refs,
+                    "controller state": self.state, "wrench": self.wrench}
+            parts = [f"{name} {len(d)} (from {min(d)})" if d else f"{name} none"
+                     for name, d in held.items()]
+            final = "plant finished" if self.final is not None else "no final plant status"
+            return f"sample {self.k} waits; held: {', '.join(parts)}; {final}"
 
         def _norms(self):
             arr = {k: np.array(v).reshape(-1, 6) for k, v in self.rows.items()}

@@ -69,6 +69,17 @@ def test_sigint_stops_everything_cleanly(run_mission):
 
 
 @pytest.mark.timeout(150)
+def test_deadline_exits_4_saying_what_the_monitor_holds(run_mission):
+    proc, out = run_mission("--duration", "3600", "--timeout", "5", "--quiet")
+    _, stderr = proc.communicate(timeout=120)
+    assert proc.returncode == 4, stderr
+    line = next(s for s in stderr.splitlines() if "deadline of 5.0 s passed" in s)
+    assert "waits; held: ground truth " in line and ", wrench " in line
+    assert "no final plant status" in line
+    assert not (out / "metrics.json").exists()
+
+
+@pytest.mark.timeout(150)
 def test_realtime_run_writes_metrics_with_the_keys_of_simulate(run_mission):
     proc, out = run_mission("--mode", "realtime", "--duration", "3", "--design", "DAAC",
                             "--quiet")
