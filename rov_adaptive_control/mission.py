@@ -179,10 +179,10 @@ def run(args) -> int:
 
 def _run_in_domain(args, out: Path, config_dir: Path, domain: int) -> int:
     import rclpy
-
-    from rov_adaptive_control.ros_params import freeze_startup_objects
-    from rov_adaptive_control.lean_executor import LeanExecutor
     from rclpy.signals import SignalHandlerOptions
+
+    from rov_adaptive_control.lean_executor import LeanExecutor
+    from rov_adaptive_control.ros_params import freeze_startup_objects
 
     stop = {"signal": None}
 

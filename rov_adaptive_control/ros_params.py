@@ -11,6 +11,7 @@ from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescri
 from rclpy.executors import ExternalShutdownException
 from rclpy.parameter import Parameter
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy)
+
 from rov_adaptive_control.lean_executor import LeanExecutor
 
 # Reliable, volatile, deep enough that real-time mode never blocks on one slow reader.
@@ -117,11 +118,13 @@ def run_node(node_class, args=None) -> None:
     LeanExecutor (rclpy's SingleThreadedExecutor with a short hot path)."""
     rclpy.init(args=args)
     node = node_class()
+    executor = LeanExecutor()
     freeze_startup_objects()
     try:
-        rclpy.spin(node, LeanExecutor())
+        rclpy.spin(node, executor)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
+        executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown()
