@@ -117,20 +117,20 @@ def mission_figures(duration_s: float, repeats: int) -> dict:
             "real_time_factor": spread(factors), "wall_time_s": spread(walls)}
 
 
-def mass_switch_instants(plant: PlantSimulator) -> tuple:
-    """The substep starts t_n + k h/substeps at which `plant` switches masses for each of
-    its events, found with its own rule (configuration_index, tolerance included)."""
+def switched_events(plant: PlantSimulator) -> tuple:
+    """`plant`'s mass events in time order, each moved to the substep start t_n + k
+    h/substeps at which the plant switches masses for it, found with its own rule
+    (configuration_index, tolerance included)."""
     dt = plant.h_s / plant.params.substeps
-    events = sorted(plant.params.mass_events, key=lambda e: e.t_s)
     out = []
-    for index, event in enumerate(events):
+    for index, event in enumerate(sorted(plant.params.mass_events, key=lambda e: e.t_s)):
         n = max(int(event.t_s // plant.h_s) - 1, 0)
         while True:
             t_n = plant.t0_s + n * plant.h_s
             after = [t_n + k * dt for k in range(plant.params.substeps)
                      if plant.configuration_index(t_n + k * dt) > index]
             if after:
-                out.append(after[0])
+                out.append(replace(event, t_s=after[0]))
                 break
             n += 1
     return tuple(out)
@@ -149,19 +149,16 @@ def integration_error(duration_s: float) -> dict:
     path = make_path(scenario.path)
     params = plant_params(scenario, path)
     tested = PlantSimulator(params, scenario.h_s, result.eta[0])
-    switches = mass_switch_instants(tested)
-    events = sorted(params.mass_events, key=lambda e: e.t_s)
-    reference = replace(params, substeps=REFERENCE_SUBSTEPS, mass_events=tuple(
-        replace(event, t_s=t) for event, t in zip(events, switches)))
+    switched = switched_events(tested)
+    reference = replace(params, substeps=REFERENCE_SUBSTEPS, mass_events=switched)
     plants = {scenario.substeps: tested,
               REFERENCE_SUBSTEPS: PlantSimulator(reference, scenario.h_s, result.eta[0])}
     worst = {"position_m": 0.0, "attitude_rad": 0.0, "nu": 0.0}
     worst_at = dict.fromkeys(worst, 0.0)
     at_events = dict.fromkeys(worst, 0.0)
-    plant = plants[scenario.substeps]
     for n in range(len(result.t_s)):
         t_n = n * scenario.h_s
-        event = plant.configuration_index(t_n) != plant.configuration_index(t_n + scenario.h_s)
+        event = tested.configuration_index(t_n) != tested.configuration_index(t_n + scenario.h_s)
         after = {}
         for n_sub, plant in plants.items():
             plant.eta, plant.nu, plant.n = result.eta[n].copy(), result.nu[n].copy(), n
@@ -176,7 +173,7 @@ def integration_error(duration_s: float) -> dict:
             if value > worst[key]:
                 worst[key], worst_at[key] = value, float(result.t_s[n])
     return {"substeps": scenario.substeps, "reference_substeps": REFERENCE_SUBSTEPS,
-            "samples": len(result.t_s), "mass_switch_s": list(switches),
+            "samples": len(result.t_s), "mass_switch_s": [e.t_s for e in switched],
             "max_per_sample": worst, "at_t_s": worst_at,
             "max_on_samples_with_a_mass_event": at_events}
 
