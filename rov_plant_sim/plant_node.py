@@ -183,7 +183,9 @@ class PlantNode(Node):
 
     # --- helpers --------------------------------------------------------------------------
     def _wall_s(self) -> float:
-        return self.get_clock().now().nanoseconds * 1e-9
+        # CLOCK_MONOTONIC, as the controller's: wall intervals only, and no rclpy Time object
+        # per call (about four calls per sample)
+        return time.monotonic()
 
     def _peers_ready(self) -> tuple:
         missing = []
