@@ -269,13 +269,15 @@ def test_mass_event_keeps_nu_continuous_and_changes_B2():
 
 def test_paper_events_through_a_whole_run_segment():
     # Samples around t_A' with h = 0.05: the event lies on a sample boundary (45.0 = 900 h).
-    plant = _plant(events=paper_mass_events(T_A, T_B), h=0.05)
-    plant.n = 898  # public counter: t_s = n h
+    eta0 = np.array([40.0, 0.0, 15.0, 0.05, -0.03, 0.0])
+    plant = PlantSimulator(PlantParams(VehicleParams(), paper_mass_events(T_A, T_B)), 0.05,
+                           eta0, np.array([1.0, 0.02, -0.01, 0.0, 0.01, 0.0]), t0_s=898 * 0.05)
     x = np.concatenate([plant.eta, plant.nu])
     names = []
     for n in range(898, 902):
         tau = RNG.uniform(-100.0, 100.0, 6)
-        x = _oracle_sample(x, tau, n * 0.05, 0.05,
+        assert plant.t_s == pytest.approx(n * 0.05, abs=1e-12)
+        x = _oracle_sample(x, tau, plant.t_s, 0.05,
                            lambda t: PICKED if t >= T_A - 1e-9 else NOMINAL)
         names += plant.step(tau)
         np.testing.assert_allclose(np.concatenate([plant.eta, plant.nu]), x,
