@@ -271,7 +271,7 @@ def test_update_is_minus_gamma_times_the_gradient_of_the_realised_next_error(gam
     assert np.all(grad[masks == 0] == 0.0)
     want = (U_a - np.einsum("kij,kjl->kil", Gamma_m, grad)) * masks
     assert_close(law.U, want, rtol=1e-7, atol=1e-8)
-    # the step really moves U (relative to its size) and lowers the realised error
+    # the step really moves U (relative to its size)
     assert np.abs(law.U - U_a).max() > 0.1 * np.abs(U_a).max()
 
 
