@@ -30,7 +30,7 @@ setup(
         # websockets and rosbags: independent clients/readers the tests check against
         'test': ['pytest>=7', 'pytest-timeout>=2.1', 'websockets==17.4', 'rosbags==0.11.9',
                  'hypothesis>=6.100'],
-        # Optional: the compiled plant kernel (rov_plant_sim/compiled.py) and Dask runs of
+        # Optional: the compiled plant kernel (rov_adaptive_control/sim/compiled_plant.py) and Dask runs of
         # sweeps and Monte Carlo (--scheduler). The core works without either.
         'fast': ['numba==0.68.1'],
         'dask': ['dask==2026.11.0', 'distributed==2026.11.0'],
@@ -42,14 +42,14 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
-            'rov-sim = rov_adaptive_control.sim_cli:main',
-            'plant_sim = rov_plant_sim.plant_node:main',
-            'reference_path = rov_adaptive_control.reference_node:main',
-            'adaptive_controller = rov_adaptive_control.controller_node:main',
-            'rov-mission = rov_adaptive_control.mission:main',
-            'fault_relay = rov_adaptive_control.fault_relay:main',
-            'mcap_recorder = rov_adaptive_control.recorder_node:main',
-            'foxglove_bridge = rov_adaptive_control.foxglove_bridge:main',
+            'rov-sim = rov_adaptive_control.cli.sim:main',
+            'plant_sim = rov_adaptive_control.ros.nodes.plant:main',
+            'reference_path = rov_adaptive_control.ros.nodes.reference:main',
+            'adaptive_controller = rov_adaptive_control.ros.nodes.controller:main',
+            'rov-mission = rov_adaptive_control.ros.mission:main',
+            'fault_relay = rov_adaptive_control.ros.nodes.fault_relay:main',
+            'mcap_recorder = rov_adaptive_control.ros.nodes.recorder:main',
+            'foxglove_bridge = rov_adaptive_control.ros.nodes.foxglove_bridge:main',
         ],
     },
 )

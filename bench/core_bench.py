@@ -27,13 +27,15 @@ from dataclasses import replace
 
 import numpy as np
 
-from rov_adaptive_control import compiled_laws
+from rov_adaptive_control.control import compiled_laws
 from rov_adaptive_control.experiments import montecarlo
 from rov_adaptive_control.experiments.runner import default_workers, run_all, shutdown_pool
-from rov_adaptive_control.reference import make_path
-from rov_adaptive_control.simulation import ControllerConfig, Scenario, plant_params, simulate
-from rov_plant_sim import compiled
-from rov_plant_sim.plant import PlantSimulator
+from rov_adaptive_control.sim.reference import make_path
+from rov_adaptive_control.sim.scenario import Scenario, plant_params
+from rov_adaptive_control.control.config import ControllerConfig
+from rov_adaptive_control.sim.closed_loop import simulate
+from rov_adaptive_control.sim import compiled_plant as compiled
+from rov_adaptive_control.sim.plant import PlantSimulator
 
 REFERENCE_SUBSTEPS = 100
 

@@ -73,7 +73,7 @@ def _make_probe(context):
     from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
     from rosgraph_msgs.msg import Clock
 
-    from rov_adaptive_control import ros_conversions as rc
+    from rov_adaptive_control.ros import conversions as rc
 
     qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                      reliability=ReliabilityPolicy.BEST_EFFORT)

@@ -1,6 +1,6 @@
 """Monte Carlo of the robust-adaptation options on the paper mission (issue #4, item 7).
 
-For DAC and DAAC (the paper's gains), each option of rov_adaptive_control.robust_adaptation
+For DAC and DAAC (the paper's gains), each option of rov_adaptive_control.control.robust
 (none, projection, sigma, dead zone, the best combination) and noise at 0.5x, 1x and 2x the
 note's sigmas: N seeds each, through the process pool of experiments.runner. Writes
 OUT/robust_montecarlo.json (rows and the table) and OUT/robust_montecarlo.md. Results are
@@ -16,8 +16,9 @@ from pathlib import Path
 import numpy as np
 
 from rov_adaptive_control.experiments.runner import RunSpec, run_all
-from rov_adaptive_control.robust_adaptation import RobustAdaptation
-from rov_adaptive_control.simulation import ControllerConfig, Scenario
+from rov_adaptive_control.control.robust import RobustAdaptation
+from rov_adaptive_control.sim.scenario import Scenario
+from rov_adaptive_control.control.config import ControllerConfig
 
 # Chosen from pilot runs (DAAC, seeds 0-2, 1x and 2x noise): the estimates of the blocks stay
 # near their true size (||U_i|| ~ 1e2) without noise, a projection radius of 50 keeps them

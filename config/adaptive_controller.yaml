@@ -1,4 +1,4 @@
-# Parameters of the adaptive_controller node (rov_adaptive_control/controller_node.py).
+# Parameters of the adaptive_controller node (rov_adaptive_control/ros/nodes/controller.py).
 # K_p and K_v are left unset here: unset means the note's choice scaled to h
 # (K_p = I/h, K_v = M_lower/h); set them (6 floats each) to tune.
 adaptive_controller:

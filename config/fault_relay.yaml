@@ -1,4 +1,4 @@
-# Parameters of the fault_relay node (rov_adaptive_control/fault_relay.py): seeded drops,
+# Parameters of the fault_relay node (rov_adaptive_control/ros/nodes/fault_relay.py): seeded drops,
 # delays (reorders) and duplicates on the odometry path. Start the plant with
 # odometry_topic:=/rov/plant/odometry so that the relay sits between it and the controller.
 fault_relay:

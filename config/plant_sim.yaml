@@ -1,4 +1,4 @@
-# Parameters of the plant_sim node (rov_plant_sim/plant_node.py): the paper mission's plant.
+# Parameters of the plant_sim node (rov_adaptive_control/ros/nodes/plant.py): the paper mission's plant.
 # ros2 run rov_adaptive_control plant_sim --ros-args --params-file config/plant_sim.yaml
 plant_sim:
   ros__parameters:

@@ -1,4 +1,4 @@
-# Parameters of the reference_path node (rov_adaptive_control/reference_node.py).
+# Parameters of the reference_path node (rov_adaptive_control/ros/nodes/reference.py).
 reference_path:
   ros__parameters:
     use_sim_time: true         # follow /clock (lock-step); false: wall timer at 1/h

@@ -14,6 +14,18 @@ import pytest
 
 # Generous: the machine is shared and loaded; nothing here asserts on timing.
 DEADLINE_S = 60.0
+# A test that uses one of these fixtures (directly or through another) talks DDS.
+ROS_FIXTURES = {"ros_domain", "ros_context", "spinner", "run_mission"}
+ROS_DIR = os.path.join(os.path.dirname(os.path.abspath(__file__)), "ros")
+
+
+def pytest_collection_modifyitems(config, items):
+    """Mark every test under test/ros/, and every test that uses a ROS fixture, `ros`:
+    `pytest -m "not ros"` runs the pure suite (no rclpy, no DDS)."""
+    for item in items:
+        in_ros_dir = os.path.abspath(str(item.fspath)).startswith(ROS_DIR + os.sep)
+        if in_ros_dir or ROS_FIXTURES & set(getattr(item, "fixturenames", ())):
+            item.add_marker(pytest.mark.ros)
 
 
 @pytest.fixture
@@ -44,7 +56,7 @@ class Spinner:
     daemon thread."""
 
     def __init__(self, context):
-        from rov_adaptive_control.lean_executor import LeanExecutor
+        from rov_adaptive_control.ros.executor import LeanExecutor
 
         self.context = context
         self.executor = LeanExecutor(context=context)
@@ -150,7 +162,7 @@ def run_mission(ros_domain, tmp_path):
 
     def start(*args, out=None):
         out = out or tmp_path / "mission"
-        argv = [sys.executable, "-m", "rov_adaptive_control.mission", "--domain-id",
+        argv = [sys.executable, "-m", "rov_adaptive_control.ros.mission", "--domain-id",
                 str(ros_domain), "--out", str(out), *args]
         proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                                 text=True, env=dict(os.environ))
@@ -181,10 +193,10 @@ class ControllerDriver:
         from rclpy.node import Node
         from trajectory_msgs.msg import MultiDOFJointTrajectory
 
-        from rov_adaptive_control.reference import make_path
-        from rov_adaptive_control.ros_params import RECORD_QOS, STREAM_QOS
-        from rov_adaptive_control.simulation import Scenario, plant_params
-        from rov_plant_sim.plant import PlantSimulator
+        from rov_adaptive_control.sim.reference import make_path
+        from rov_adaptive_control.ros.parameters import RECORD_QOS, STREAM_QOS
+        from rov_adaptive_control.sim.scenario import Scenario, plant_params
+        from rov_adaptive_control.sim.plant import PlantSimulator
 
         self.h_s, self.window, self.inbox = h_s, window, inbox
         scenario = Scenario(h_s=h_s, noise=noise, seed=seed)
@@ -208,7 +220,7 @@ class ControllerDriver:
                         what="controller matched")
 
     def publish_window(self, n):
-        from rov_adaptive_control import ros_conversions as rc
+        from rov_adaptive_control.ros import conversions as rc
 
         samples = [self.path.sample((n + k) * self.h_s) for k in range(self.window)]
         msg = rc.references_to_window(rc.sample_stamp(n, self.h_s), samples, self.h_s, n)
@@ -216,14 +228,14 @@ class ControllerDriver:
         return rc.window_to_references(msg, self.h_s)
 
     def odometry_msg(self):
-        from rov_adaptive_control import ros_conversions as rc
+        from rov_adaptive_control.ros import conversions as rc
 
         eta_m, nu_m = self.plant.measure()
         return rc.state_to_odometry(rc.sample_stamp(self.plant.n, self.h_s), eta_m, nu_m)
 
     def step(self):
         """One sample: returns (tau (6,), state values dict) answered by the controller."""
-        from rov_adaptive_control import ros_conversions as rc
+        from rov_adaptive_control.ros import conversions as rc
 
         n = self.plant.n
         refs = self.publish_window(n)
@@ -239,7 +251,7 @@ class ControllerDriver:
         return tau, state
 
     def wait_wrench(self, n):
-        from rov_adaptive_control import ros_conversions as rc
+        from rov_adaptive_control.ros import conversions as rc
 
         def answered(ib):
             return any(rc.sample_index(w.header.stamp, self.h_s) == n for w in ib.get("wrench"))
@@ -252,7 +264,7 @@ class ControllerDriver:
 @pytest.fixture
 def controller_driver(spinner, inbox):
     """A running ControllerNode (noise on, seed 3, h = 0.05 s) and its driver."""
-    from rov_adaptive_control.controller_node import ControllerNode
+    from rov_adaptive_control.ros.nodes.controller import ControllerNode
 
     node = spinner.add(ControllerNode(context=spinner.context))
     driver = ControllerDriver(spinner, inbox)
@@ -268,8 +280,8 @@ class InProcessController:
     def __init__(self, context, h_s=0.05, overrides=()):
         from rclpy.parameter import Parameter
 
-        from rov_adaptive_control.controller_node import ControllerNode
-        from rov_adaptive_control.reference import make_path
+        from rov_adaptive_control.ros.nodes.controller import ControllerNode
+        from rov_adaptive_control.sim.reference import make_path
 
         self.h_s = h_s
         self.path = make_path("paper_mission")
@@ -284,13 +296,13 @@ class InProcessController:
         self.node.wrench_pub.publish = record
 
     def window_msg(self, n, samples=10):
-        from rov_adaptive_control import ros_conversions as rc
+        from rov_adaptive_control.ros import conversions as rc
 
         refs = [self.path.sample((n + k) * self.h_s) for k in range(samples)]
         return rc.references_to_window(rc.sample_stamp(n, self.h_s), refs, self.h_s, n)
 
     def odometry_msg(self, n, eta=None, nu=None):
-        from rov_adaptive_control import ros_conversions as rc
+        from rov_adaptive_control.ros import conversions as rc
 
         eta = self.path.sample(n * self.h_s).eta_r if eta is None else eta
         nu = [0.0] * 6 if nu is None else nu
@@ -305,7 +317,7 @@ class InProcessController:
         return self.wrenches[before:]
 
     def taus(self, msgs=None):
-        from rov_adaptive_control import ros_conversions as rc
+        from rov_adaptive_control.ros import conversions as rc
 
         return [rc.wrench_to_tau(m) for m in (self.wrenches if msgs is None else msgs)]
 

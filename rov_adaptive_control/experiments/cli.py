@@ -6,11 +6,11 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
-from rov_adaptive_control.baselines import BASELINE_DESIGNS
+from rov_adaptive_control.control.baselines import BASELINE_DESIGNS
 from rov_adaptive_control.experiments import figures, montecarlo, report, sweep
 from rov_adaptive_control.experiments.runner import dask_scheduler, default_workers, run_all
 from rov_adaptive_control.experiments.tables import write_csv
-from rov_adaptive_control.laws import DESIGNS
+from rov_adaptive_control.control.laws import DESIGNS
 
 ALL_DESIGNS = DESIGNS + BASELINE_DESIGNS
 
@@ -37,7 +37,7 @@ def command_sweep(args) -> int:
 
 
 def command_montecarlo(args) -> int:
-    from rov_adaptive_control.sim_cli import controller_from, scenario_from
+    from rov_adaptive_control.cli.sim import controller_from, scenario_from
 
     designs = ALL_DESIGNS if args.design == "all" else (args.design,)
     controllers = {d: controller_from(args, d) for d in designs}
@@ -71,7 +71,7 @@ def _add_scheduler(parser) -> None:
 
 def add_experiment_commands(commands) -> None:
     """Add sweep, montecarlo and report to rov-sim's subparsers."""
-    from rov_adaptive_control.sim_cli import _add_scenario_arguments
+    from rov_adaptive_control.cli.sim import _add_scenario_arguments
 
     s = commands.add_parser("sweep", help="DAC and DAAC over h and gain choices")
     _add_common(s)

@@ -5,7 +5,7 @@ from pathlib import Path
 import numpy as np
 
 from rov_adaptive_control.experiments.runner import RunSpec
-from rov_adaptive_control.run_output import write_metrics
+from rov_adaptive_control.io.run_files import write_metrics
 
 DISTRIBUTION_KEYS = ("rms_pos_m", "max_pos_m", "rms_att_rad", "max_att_rad", "ss_rms_pos_m")
 

@@ -7,12 +7,14 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from rov_adaptive_control.baselines import BaselineConfig
+from rov_adaptive_control.control.baselines import BaselineConfig
 from rov_adaptive_control.experiments import figures, montecarlo, studies, sweep
 from rov_adaptive_control.experiments.runner import run_all
 from rov_adaptive_control.experiments.tables import markdown_table, write_csv
-from rov_adaptive_control.plots import path_error_figures, run_arrays
-from rov_adaptive_control.simulation import ControllerConfig, Scenario, simulate
+from rov_adaptive_control.io.plots import path_error_figures, run_arrays
+from rov_adaptive_control.sim.scenario import Scenario
+from rov_adaptive_control.control.config import ControllerConfig
+from rov_adaptive_control.sim.closed_loop import simulate
 
 SUMMARY_COLUMNS = ("runs", "bounded_fraction", "rms_pos_m", "max_pos_m", "rms_att_rad",
                    "ss_rms_pos_m", "first_divergence_s", "satisfies_42_43")

@@ -20,7 +20,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rov_adaptive_control.simulation import Scenario, simulate
+from rov_adaptive_control.sim.scenario import Scenario
+from rov_adaptive_control.sim.closed_loop import simulate
 
 # Metrics that depend on the machine, not on the run: left out of the rows so that rows of
 # the same specs are identical.

@@ -13,12 +13,13 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from rov_adaptive_control.baselines import BaselineConfig
+from rov_adaptive_control.control.baselines import BaselineConfig
 from rov_adaptive_control.experiments.runner import RunSpec
 from rov_adaptive_control.experiments.tables import aggregate
-from rov_adaptive_control.simulation import ControllerConfig, Scenario
-from rov_plant_sim.dynamics import RigidBody
-from rov_plant_sim.parameters import PAPER_M_LOWER, VehicleParams
+from rov_adaptive_control.sim.scenario import Scenario
+from rov_adaptive_control.control.config import ControllerConfig
+from rov_adaptive_control.model.fossen import RigidBody
+from rov_adaptive_control.model.vehicle import PAPER_M_LOWER, VehicleParams
 
 STUDY_KEYS = ("study", "value", "design")
 OFFSETS = {"0": (0.0,) * 6, "1 m": (1.0, 1.0, 1.0, 0.0, 0.0, 0.0),

@@ -12,8 +12,9 @@ import numpy as np
 
 from rov_adaptive_control.experiments.runner import RunSpec
 from rov_adaptive_control.experiments.tables import aggregate
-from rov_adaptive_control.simulation import ControllerConfig, Scenario
-from rov_plant_sim.parameters import PAPER_M_LOWER
+from rov_adaptive_control.sim.scenario import Scenario
+from rov_adaptive_control.control.config import ControllerConfig
+from rov_adaptive_control.model.vehicle import PAPER_M_LOWER
 
 ADAPTIVE_DESIGNS = ("DAC", "DAAC")
 FIXED_GAINS_H_S = 0.05

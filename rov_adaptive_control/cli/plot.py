@@ -1,0 +1,137 @@
+"""`rov-sim plot SOURCE`: the figures of one run from a recording (run.mcap, written by
+`rov-mission --record` or `mcap_recorder`) or from an offline run's folder (timeseries.csv and
+metrics.json of `rov-sim run`), drawn by rov_adaptive_control.io.plots.run_figures.
+
+From a recording, samples are joined on their stamps t_n: true state (ground truth), reference,
+wrench and the controller's |U_i|; eta~ = eta - eta_r (angles wrapped, eq. (19)) and nu - v_r
+as `rov-sim run` writes them; the mass-change times are those the plant reports in its
+diagnostics (mass_events_applied).
+
+Registered by sim_cli.build_parser through add_plot_command(commands).
+"""
+from pathlib import Path
+
+import numpy as np
+
+from rov_adaptive_control.model.kinematics import pose_error, quaternion_to_euler
+from rov_adaptive_control.io.plots import run_figures
+from rov_adaptive_control.io.run_files import POSE_NAMES, VELOCITY_NAMES, WRENCH_NAMES, \
+    read_timeseries
+
+TOPICS = ("/rov/odometry/ground_truth", "/rov/reference", "/rov/wrench",
+          "/rov/controller/state", "/diagnostics")
+
+
+def _stamp_ns(stamp) -> int:
+    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+
+
+def _eta(pose) -> np.ndarray:
+    """eta (6,) of a decoded geometry_msgs/Pose: NED position, m; zyx Euler angles, rad."""
+    q = np.array([pose.orientation.w, pose.orientation.x, pose.orientation.y,
+                  pose.orientation.z])
+    p = pose.position
+    return np.concatenate([[p.x, p.y, p.z], quaternion_to_euler(q / np.linalg.norm(q))])
+
+
+def _vector6(linear, angular) -> np.ndarray:
+    return np.array([linear.x, linear.y, linear.z, angular.x, angular.y, angular.z])
+
+
+def _mass_event_times(text: str) -> tuple:
+    """Times of "name@t_s,name@t_s" (the plant's mass_events_applied), s."""
+    return tuple(float(item.rpartition("@")[2]) for item in text.split(",") if "@" in item)
+
+
+def load_recording(path: Path) -> tuple:
+    """(run dict for plots.run_figures, mass-change times s, design label) of a recording."""
+    from rov_adaptive_control.io.recording import read_messages
+
+    truth, ref, tau, U = {}, {}, {}, {}
+    events, design = (), "run"
+    for topic, _type, msg, _log_ns in read_messages(path, TOPICS):
+        if topic == "/rov/odometry/ground_truth":
+            truth[_stamp_ns(msg.header.stamp)] = (
+                _eta(msg.pose.pose), _vector6(msg.twist.twist.linear, msg.twist.twist.angular))
+        elif topic == "/rov/reference":
+            ref[_stamp_ns(msg.header.stamp)] = (
+                _eta(msg.pose.pose), _vector6(msg.twist.twist.linear, msg.twist.twist.angular))
+        elif topic == "/rov/wrench":
+            tau[_stamp_ns(msg.header.stamp)] = _vector6(msg.wrench.force, msg.wrench.torque)
+        elif topic == "/rov/controller/state":
+            values = {kv.key: kv.value for kv in msg.values}
+            # t_s is written with repr: the same float, hence the same stamp, as t_n = n h
+            U[int(round(float(values["t_s"]) * 1e9))] = np.array(
+                [float(v) for k, v in values.items() if k.startswith("U_norm[")])
+            design = values["design"]
+        else:
+            for status in msg.status:
+                values = {kv.key: kv.value for kv in status.values}
+                if status.name == "plant_sim" and values.get("mass_events_applied"):
+                    events = _mass_event_times(values["mass_events_applied"])
+    stamps = sorted(set(truth) & set(ref) & set(tau) & set(U))
+    if not stamps:
+        raise ValueError(f"{path}: no sample has ground truth, reference, wrench and "
+                         "controller state (topics " + ", ".join(TOPICS[:4]) + ")")
+    eta = np.array([truth[s][0] for s in stamps])
+    eta_r = np.array([ref[s][0] for s in stamps])
+    run = {
+        "t_s": np.array(stamps) * 1e-9,
+        "eta": eta,
+        "eta_r": eta_r,
+        "eta_err": np.array([pose_error(a, b) for a, b in zip(eta, eta_r)]),
+        "nu_minus_v_r": np.array([truth[s][1] - ref[s][1] for s in stamps]),
+        "tau": np.array([tau[s] for s in stamps]),
+        "U_norms": np.array([U[s] for s in stamps]),
+    }
+    return run, events, design
+
+
+def load_run_folder(folder: Path) -> tuple:
+    """(run dict, mass-change times s, design label) of an offline run's folder."""
+    import json
+
+    from rov_adaptive_control.sim.reference import make_path
+
+    cols = read_timeseries(folder / "timeseries.csv")
+    metrics = json.loads((folder / "metrics.json").read_text())
+    stack = lambda names: np.column_stack([cols[n] for n in names])  # noqa: E731
+    n_blocks = sum(1 for name in cols if name.startswith("U_") and name.endswith("_norm"))
+    run = {
+        "t_s": cols["t_s"],
+        "eta": stack(POSE_NAMES),
+        "eta_r": stack([f"{n}_ref" for n in POSE_NAMES]),
+        "eta_err": stack([f"err_{n}" for n in POSE_NAMES]),
+        "nu_minus_v_r": stack([f"nu_minus_v_r_{n}" for n in VELOCITY_NAMES]),
+        "tau": stack([f"tau_{n}" for n in WRENCH_NAMES]),
+        "U_norms": stack([f"U_{k + 1}_norm" for k in range(n_blocks)]),
+    }
+    events = tuple(make_path(metrics["path"]).mass_event_times_s) \
+        if metrics.get("mass_events") else ()
+    return run, events, metrics["design"]
+
+
+def command_plot(args) -> int:
+    source = Path(args.source)
+    if source.is_dir():
+        run, events, label = load_run_folder(source)
+        out = args.out or source
+    elif source.suffix == ".mcap" and source.is_file():
+        run, events, label = load_recording(source)
+        out = args.out or source.with_name(source.stem + "_plots")
+    else:
+        raise ValueError(f"{source}: expected a .mcap recording or a run folder with "
+                         "timeseries.csv")
+    written = run_figures(out, run, events, label)
+    print(f"wrote {len(run['t_s'])} samples of {label} to "
+          + ", ".join(str(p) for p in written))
+    return 0
+
+
+def add_plot_command(commands) -> None:
+    plot = commands.add_parser("plot", help="figures of a recording (.mcap) or a run folder")
+    plot.add_argument("source", help="run.mcap, or a folder with timeseries.csv, metrics.json")
+    plot.add_argument("--out", type=Path, default=None,
+                      help="output folder (default: the run folder, or <name>_plots/ beside "
+                           "the recording)")
+    plot.set_defaults(handler=command_plot)

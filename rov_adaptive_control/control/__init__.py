@@ -1,0 +1,1 @@
+"""Control layer: gains, tracking errors, the DAC and DAAC laws, robust options, baselines. No ROS."""

@@ -1,0 +1,1 @@
+"""Model layer: kinematics, Fossen's terms, vehicle parameters, the regressor. No ROS."""

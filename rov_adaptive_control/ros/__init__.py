@@ -1,0 +1,1 @@
+"""ROS 2 layer: message conversions, parameters, QoS, the executor, the nodes and rov-mission."""

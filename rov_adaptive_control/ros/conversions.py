@@ -1,0 +1,340 @@
+"""Every conversion between ROS messages and the core's numpy arrays, in one place.
+
+Frames (the note, 'Conventions'): poses in the earth frame `world_ned` (NED, z down), body
+velocities and wrenches in `base_link_frd` (FRD). The attitude travels as the unit quaternion
+of R_zyx(phi, theta, psi) and comes back as zyx Euler angles; psi therefore comes back wrapped
+to (-pi, pi] -- every consumer in the core (pose_error, J) is invariant to that.
+
+Time: every stamp in this system is mission time t_n = n h (s since the start of the run,
+i.e. the simulated /clock). A stamp is mapped back to its sample index n with
+`sample_index`, and the float t_n is always recomputed as n * h, exactly as
+`rov_adaptive_control.sim.closed_loop.simulate` computes it, never taken from the nanoseconds.
+"""
+import math
+
+import numpy as np
+
+from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
+from geometry_msgs.msg import Transform, Twist, Wrench, WrenchStamped
+from nav_msgs.msg import Odometry, Path
+from geometry_msgs.msg import PoseStamped
+from trajectory_msgs.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectoryPoint
+
+from rov_adaptive_control.model.kinematics import euler_to_quaternion, quaternion_to_euler
+from rov_adaptive_control.sim.reference import ReferenceSample
+
+WORLD_FRAME = "world_ned"
+BODY_FRAME = "base_link_frd"
+# The joint name of the single "joint" (the vehicle) of the reference window.
+WINDOW_JOINT = "base_link_frd"
+NS_PER_S = 1_000_000_000
+# | |q| - 1 | above this is a corrupt attitude (refused); below it q is renormalised.
+QUATERNION_NORM_TOLERANCE = 0.01
+
+
+class InputError(ValueError):
+    """A message refused on the way in; kind names the rule for counting: "stamp",
+    "non_finite", "quaternion", "frame", "range" or "structure"."""
+
+    def __init__(self, kind: str, message: str):
+        super().__init__(message)
+        self.kind = kind
+
+
+def _finite(*values) -> bool:
+    return all(math.isfinite(v) for v in values)
+
+
+# --- time ---------------------------------------------------------------------------------
+
+def seconds_to_stamp(t_s: float) -> Time:
+    """builtin_interfaces/Time of t_s >= 0 s, rounded to the nearest nanosecond."""
+    if not math.isfinite(t_s) or t_s < 0.0:
+        raise ValueError(f"stamp time must be finite and >= 0, got {t_s!r}")
+    total_ns = int(round(t_s * NS_PER_S))
+    return Time(sec=total_ns // NS_PER_S, nanosec=total_ns % NS_PER_S)
+
+
+def stamp_to_ns(stamp: Time) -> int:
+    return int(stamp.sec) * NS_PER_S + int(stamp.nanosec)
+
+
+def stamp_to_seconds(stamp: Time) -> float:
+    """Float seconds of a stamp (for display; use sample_index to find a sample)."""
+    return stamp_to_ns(stamp) / NS_PER_S
+
+
+def sample_stamp(n: int, h_s: float) -> Time:
+    """The stamp of sample n: t_n = n h."""
+    return seconds_to_stamp(n * h_s)
+
+
+def sample_index(stamp: Time, h_s: float, tolerance_s: float = 1e-6) -> int:
+    """n with |stamp - n h| <= tolerance_s; ValueError when the stamp is off the sample grid
+    (e.g. a publisher running at another h)."""
+    t_s = stamp_to_seconds(stamp)
+    n = int(round(t_s / h_s))
+    if n < 0 or abs(t_s - n * h_s) > tolerance_s:
+        raise InputError("stamp", f"stamp {t_s!r} s is not a sample time n h of h = {h_s!r} s "
+                         f"(off by {t_s - n * h_s:.3g} s)")
+    return n
+
+
+# --- pose and velocity ------------------------------------------------------------------------
+
+def quaternion_msg_to_wxyz(q) -> np.ndarray:
+    """[w, x, y, z] of a geometry_msgs/Quaternion, renormalised when | |q| - 1 | <= 0.01;
+    InputError for a non-finite, zero or far-from-unit quaternion (a corrupt attitude, not
+    rounding, so it is never silently "fixed")."""
+    w, x, y, z = q.w, q.x, q.y, q.z
+    if not _finite(w, x, y, z):
+        raise InputError("non_finite", f"quaternion holds non-finite values {[w, x, y, z]}")
+    # Python floats: four components are too few for numpy's per-call cost to pay.
+    norm = math.sqrt(w * w + x * x + y * y + z * z) \
+        if max(abs(w), abs(x), abs(y), abs(z)) < 1e150 else math.inf
+    if abs(norm - 1.0) > QUATERNION_NORM_TOLERANCE:
+        raise InputError("quaternion", f"quaternion norm {norm!r} is not within "
+                         f"{QUATERNION_NORM_TOLERANCE} of 1: {[w, x, y, z]}")
+    return np.array([w / norm, x / norm, y / norm, z / norm])
+
+
+def set_quaternion_msg(q, phi: float, theta: float, psi: float) -> None:
+    w, x, y, z = euler_to_quaternion(phi, theta, psi)
+    q.w, q.x, q.y, q.z = float(w), float(x), float(y), float(z)
+
+
+def eta_to_pose(pose, eta) -> None:
+    """Fill geometry_msgs/Pose from eta (6,): NED position, m; zyx Euler angles, rad."""
+    pose.position.x, pose.position.y, pose.position.z = (float(v) for v in eta[:3])
+    set_quaternion_msg(pose.orientation, eta[3], eta[4], eta[5])
+
+
+def pose_to_eta(pose) -> np.ndarray:
+    """eta (6,) of a geometry_msgs/Pose (psi wrapped to (-pi, pi])."""
+    eta = np.empty(6)
+    eta[:3] = (pose.position.x, pose.position.y, pose.position.z)
+    eta[3:] = quaternion_to_euler(quaternion_msg_to_wxyz(pose.orientation))
+    return eta
+
+
+def vector6_to_twist(twist: Twist, v) -> None:
+    twist.linear.x, twist.linear.y, twist.linear.z = (float(x) for x in v[:3])
+    twist.angular.x, twist.angular.y, twist.angular.z = (float(x) for x in v[3:])
+
+
+def twist_to_vector6(twist: Twist) -> np.ndarray:
+    return np.array([twist.linear.x, twist.linear.y, twist.linear.z,
+                     twist.angular.x, twist.angular.y, twist.angular.z], dtype=float)
+
+
+def _diag_covariance(sigmas) -> list:
+    cov = np.zeros((6, 6))
+    np.fill_diagonal(cov, np.square(np.asarray(sigmas, dtype=float)))
+    return cov.ravel().tolist()
+
+
+def state_to_odometry(stamp: Time, eta, nu, sigma_eta=None, sigma_nu=None) -> Odometry:
+    """nav_msgs/Odometry: pose = eta in world_ned, twist = nu (body FRD, child frame
+    base_link_frd); covariance diagonals = the noise variances (zero when None).
+
+    The pose covariance is over (x, y, z, rot x, rot y, rot z) as the message defines it; we
+    put the Euler-angle variances there (small-angle equivalent)."""
+    msg = Odometry()
+    msg.header.stamp = stamp
+    msg.header.frame_id = WORLD_FRAME
+    msg.child_frame_id = BODY_FRAME
+    eta_to_pose(msg.pose.pose, eta)
+    vector6_to_twist(msg.twist.twist, nu)
+    msg.pose.covariance = _diag_covariance(np.zeros(6) if sigma_eta is None else sigma_eta)
+    msg.twist.covariance = _diag_covariance(np.zeros(6) if sigma_nu is None else sigma_nu)
+    return msg
+
+
+def odometry_to_state(msg: Odometry) -> tuple:
+    """(eta (6,), nu (6,)) of an Odometry in world_ned / base_link_frd; InputError (a
+    ValueError) for another frame, a non-finite value in ANY field (covariances included: a
+    NaN there means a broken estimator upstream) or a bad quaternion."""
+    if msg.header.frame_id != WORLD_FRAME or msg.child_frame_id != BODY_FRAME:
+        raise InputError("frame", f"odometry must be {WORLD_FRAME} -> {BODY_FRAME}, got "
+                         f"{msg.header.frame_id!r} -> {msg.child_frame_id!r}")
+    p = msg.pose.pose.position
+    nu = twist_to_vector6(msg.twist.twist)
+    if not (math.isfinite(p.x) and math.isfinite(p.y) and math.isfinite(p.z)
+            and np.isfinite(nu).all() and np.isfinite(msg.pose.covariance).all()
+            and np.isfinite(msg.twist.covariance).all()):
+        raise InputError("non_finite", "odometry holds non-finite values")
+    return pose_to_eta(msg.pose.pose), nu
+
+
+# --- wrench -----------------------------------------------------------------------------------
+
+def tau_to_wrench(stamp: Time, tau) -> WrenchStamped:
+    """geometry_msgs/WrenchStamped in base_link_frd: force N, torque N m."""
+    msg = WrenchStamped()
+    msg.header.stamp = stamp
+    msg.header.frame_id = BODY_FRAME
+    w: Wrench = msg.wrench
+    w.force.x, w.force.y, w.force.z = (float(v) for v in tau[:3])
+    w.torque.x, w.torque.y, w.torque.z = (float(v) for v in tau[3:])
+    return msg
+
+
+def wrench_to_tau(msg: WrenchStamped) -> np.ndarray:
+    """tau (6,) of a WrenchStamped in base_link_frd; ValueError for another frame/non-finite."""
+    if msg.header.frame_id != BODY_FRAME:
+        raise ValueError(f"wrench must be in {BODY_FRAME}, got {msg.header.frame_id!r}")
+    w = msg.wrench
+    tau = np.array([w.force.x, w.force.y, w.force.z, w.torque.x, w.torque.y, w.torque.z],
+                   dtype=float)
+    if not np.all(np.isfinite(tau)):
+        raise ValueError(f"wrench holds non-finite values: {tau.tolist()}")
+    return tau
+
+
+# --- reference --------------------------------------------------------------------------------
+
+def reference_to_odometry(stamp: Time, sample: ReferenceSample) -> Odometry:
+    """/rov/reference: pose = eta_r (world_ned), twist = v_r (body frame of the reference)."""
+    return state_to_odometry(stamp, sample.eta_r, sample.v_r)
+
+
+def odometry_to_reference(msg: Odometry, h_s: float) -> tuple:
+    """(n, ReferenceSample) of a /rov/reference message; eta_r_dot = J(eta_r) v_r."""
+    from rov_adaptive_control.model.kinematics import J
+
+    n = sample_index(msg.header.stamp, h_s)
+    eta_r, v_r = odometry_to_state(msg)
+    return n, ReferenceSample(n * h_s, eta_r, J(eta_r) @ v_r, v_r)
+
+
+def references_to_window(stamp: Time, samples, h_s: float, t0_index: int,
+                         cache=None) -> MultiDOFJointTrajectory:
+    """/rov/reference/window: one joint (the vehicle); point k is sample t0_index + k.
+
+    transforms[0] = eta_r (translation NED m, rotation quaternion of the zyx angles);
+    velocities[0] = eta_r_dot in the EARTH frame: linear = (x', y', z') m/s, angular =
+    Euler-angle rates (phi', theta', psi') rad/s -- exactly the eta_r_dot the law needs, so no
+    frame transformation (and no rounding) happens on the way. time_from_start = (k) h.
+    cache : optional {n: (Transform, Twist)} of sample n, filled here and shared by the
+    windows that overlap (the caller drops old entries; nobody may modify them).
+    """
+    msg = MultiDOFJointTrajectory()
+    msg.header.stamp = stamp
+    msg.header.frame_id = WORLD_FRAME
+    msg.joint_names = [WINDOW_JOINT]
+    cache = {} if cache is None else cache
+    points = []
+    for k, sample in enumerate(samples):
+        parts = cache.get(t0_index + k)
+        if parts is None:
+            tf = Transform()
+            tf.translation.x, tf.translation.y, tf.translation.z = \
+                (float(v) for v in sample.eta_r[:3])
+            set_quaternion_msg(tf.rotation, *sample.eta_r[3:])
+            vel = Twist()
+            vector6_to_twist(vel, sample.eta_r_dot)
+            parts = cache[t0_index + k] = (tf, vel)
+        point = MultiDOFJointTrajectoryPoint(transforms=[parts[0]], velocities=[parts[1]])
+        dt_ns = int(round(k * h_s * NS_PER_S))
+        point.time_from_start.sec = dt_ns // NS_PER_S
+        point.time_from_start.nanosec = dt_ns % NS_PER_S
+        points.append(point)
+    msg.points = points
+    return msg
+
+
+def window_to_references(msg: MultiDOFJointTrajectory, h_s: float, cache=None) -> dict:
+    """{n: ReferenceSample} of a reference window; t_s = n h; v_r recomputed by the core's
+    ReferenceSample contract (J(eta_r)^-1 eta_r_dot).
+
+    cache : optional {n: (raw values, ReferenceSample)}, updated in place once the whole
+    window is accepted (the caller drops old entries). Consecutive windows overlap in all but
+    one point and the conversion is the costly part: a point whose raw values equal the
+    cached ones reuses that sample (values that passed the checks before pass them again);
+    a changed point, a re-planned reference, is checked and converted anew."""
+    from rov_adaptive_control.model.kinematics import J_inv
+
+    if msg.header.frame_id != WORLD_FRAME:
+        raise InputError("frame", f"reference window must be in {WORLD_FRAME}, got "
+                         f"{msg.header.frame_id!r}")
+    n0 = sample_index(msg.header.stamp, h_s)
+    h_ns = h_s * NS_PER_S
+    cache = {} if cache is None else cache
+    decoded = []
+    for point in msg.points:
+        if not (point.transforms and point.velocities):
+            raise InputError("structure", "reference window point without transform or "
+                             "velocity")
+        k_ns = int(point.time_from_start.sec) * NS_PER_S + int(point.time_from_start.nanosec)
+        k = int(round(k_ns / h_ns))
+        tf = point.transforms[0]
+        t, q, v = tf.translation, tf.rotation, point.velocities[0]
+        raw = (t.x, t.y, t.z, q.w, q.x, q.y, q.z, v.linear.x, v.linear.y, v.linear.z,
+               v.angular.x, v.angular.y, v.angular.z)
+        n = n0 + k
+        held = cache.get(n)
+        if held is not None and held[0] == raw:
+            decoded.append((n, held))
+            continue
+        if not _finite(*raw[:3], *raw[7:]):
+            raise InputError("non_finite", f"reference window point {k} holds non-finite "
+                             "values")
+        eta_r = np.array([t.x, t.y, t.z, *quaternion_to_euler(quaternion_msg_to_wxyz(q))])
+        eta_r_dot = np.array(raw[7:])
+        decoded.append((n, (raw, ReferenceSample(n * h_s, eta_r, eta_r_dot,
+                                                 J_inv(eta_r) @ eta_r_dot))))
+    cache.update(decoded)
+    return {n: sample for n, (_raw, sample) in decoded}
+
+
+def polyline_to_path(stamp: Time, polyline) -> Path:
+    """nav_msgs/Path in world_ned of an (N, 6) array of poses."""
+    msg = Path()
+    msg.header.stamp = stamp
+    msg.header.frame_id = WORLD_FRAME
+    for eta in polyline:
+        pose = PoseStamped()
+        pose.header = msg.header
+        eta_to_pose(pose.pose, eta)
+        msg.poses.append(pose)
+    return msg
+
+
+# --- labelled key/values ------------------------------------------------------------------
+
+def fmt(value) -> str:
+    """A float as the shortest string that reads back to the same float."""
+    return repr(float(value))
+
+
+def vector_items(prefix: str, values, labels=None) -> list:
+    """KeyValues prefix[label] for each component."""
+    labels = labels or [str(i) for i in range(len(values))]
+    return [KeyValue(key=f"{prefix}[{label}]", value=fmt(v)) for label, v in zip(labels, values)]
+
+
+def status(name: str, level, message: str, items, hardware_id: str = "rov") -> DiagnosticStatus:
+    """diagnostic_msgs/DiagnosticStatus with key/values from (key, value) pairs or KeyValues."""
+    values = [kv if isinstance(kv, KeyValue) else KeyValue(key=str(kv[0]), value=str(kv[1]))
+              for kv in items]
+    return DiagnosticStatus(level=level, name=name, message=message, hardware_id=hardware_id,
+                            values=values)
+
+
+def status_values(msg: DiagnosticStatus) -> dict:
+    """{key: value string} of a DiagnosticStatus."""
+    return {kv.key: kv.value for kv in msg.values}
+
+
+def status_vector(values: dict, prefix: str, n: int) -> np.ndarray:
+    """The float vector prefix[0..n-1] of status_values(...), by position."""
+    keys = [k for k in values if k.startswith(prefix + "[")]
+    if len(keys) != n:
+        raise KeyError(f"{prefix}: expected {n} entries, found {len(keys)}")
+    return np.array([float(values[k]) for k in keys])
+
+
+DOF_LABELS = ("x", "y", "z", "phi", "theta", "psi")
+NU_LABELS = ("u", "v", "w", "p", "q", "r")
+TAU_LABELS = ("X", "Y", "Z", "K", "M", "N")

@@ -1,0 +1,136 @@
+"""ROS 2 node `fault_relay`: a seeded fault injector between a publisher and its readers.
+
+It takes every message of input_topic (any type, relayed serialized, so it never alters a
+byte of what it forwards) and, deciding per message with numpy.random.default_rng(seed):
+  * drops it (drop_probability),
+  * else delays it (delay_probability) by 1 .. max_delay_messages later arrivals; it is then
+    published after newer messages (reordered),
+  * else forwards it, twice with duplicate_probability.
+Delays count arrivals, not wall time, so a run is reproducible message by message whatever
+the load: in a plant running at 1/h, one arrival is one sample.
+
+Use it on the odometry path (plant odometry_topic -> relay -> /rov/odometry). With a
+lock-step plant a dropped sample is re-published by the plant (republish_period_s) and the
+delayed copy comes out with the next arrival; with a real-time plant (ZOH of the latest
+wrench) drops show up as gaps and late wrenches, which the controller's rules handle.
+/diagnostics (status `fault_relay`) counts received, forwarded, dropped, delayed,
+duplicated and reordered messages.
+"""
+import importlib
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from rclpy.node import Node
+
+from rov_adaptive_control.ros import conversions as rc
+from rov_adaptive_control.ros.endpoints import publisher, subscription
+from rov_adaptive_control.ros.parameters import STREAM_QOS, declare, run_node
+
+DIAGNOSTICS_PERIOD_S = 1.0
+
+
+def message_class(type_name: str):
+    """The Python class of 'pkg/msg/Type'; ValueError naming the type otherwise."""
+    parts = type_name.split("/")
+    if len(parts) != 3 or parts[1] != "msg":
+        raise ValueError(f"message_type must be 'pkg/msg/Type', got {type_name!r}")
+    try:
+        return getattr(importlib.import_module(f"{parts[0]}.msg"), parts[2])
+    except (ImportError, AttributeError) as exc:
+        raise ValueError(f"message_type {type_name!r} not found: {exc}") from exc
+
+
+class FaultRelay(Node):
+    """kwargs go to rclpy.node.Node (context, parameter_overrides)."""
+
+    def __init__(self, **kwargs):
+        super().__init__("fault_relay", **kwargs)
+        ro = dict(read_only=True)
+        declare(self, "input_topic", "/rov/plant/odometry", "topic relayed from", **ro)
+        declare(self, "output_topic", "/rov/odometry", "topic relayed to", **ro)
+        declare(self, "message_type", "nav_msgs/msg/Odometry", "type of both topics "
+                "(pkg/msg/Type)", **ro)
+        declare(self, "seed", 0, "seed of numpy.random.default_rng for the fault decisions",
+                lo=0, hi=2**31 - 1, **ro)
+        declare(self, "drop_probability", 0.3, "probability that a message is dropped",
+                lo=0.0, hi=1.0, **ro)
+        declare(self, "delay_probability", 0.1, "probability that a kept message is "
+                "delayed (and so reordered)", lo=0.0, hi=1.0, **ro)
+        declare(self, "max_delay_messages", 2, "a delayed message comes out after 1 .. this "
+                "many later arrivals (samples, for a plant at 1/h)", lo=1, hi=1000, **ro)
+        declare(self, "duplicate_probability", 0.1, "probability that a forwarded message is "
+                "published twice", lo=0.0, hi=1.0, **ro)
+        g = lambda name: self.get_parameter(name).value  # noqa: E731
+        msg_type = message_class(g("message_type"))
+        self.p_drop, self.p_delay, self.p_dup = (g("drop_probability"),
+                                                 g("delay_probability"),
+                                                 g("duplicate_probability"))
+        self.max_delay = g("max_delay_messages")
+        self.rng = np.random.default_rng(g("seed"))
+        self.held = []                  # [arrivals left, serialized message], oldest first
+        self.counters = dict(received=0, forwarded=0, dropped=0, delayed=0, duplicated=0,
+                             reordered=0)
+        self.pub = publisher(self, msg_type, g("output_topic"), STREAM_QOS)
+        self.diag_pub = publisher(self, DiagnosticArray, "/diagnostics", 10)
+        self.sub = subscription(self, msg_type, g("input_topic"), self._on_message, STREAM_QOS,
+                                raw=True)
+        self.timer = self.create_timer(DIAGNOSTICS_PERIOD_S, self._publish_diagnostics)
+        self.get_logger().info(
+            f"fault_relay: {g('input_topic')} -> {g('output_topic')} ({g('message_type')}), "
+            f"drop {self.p_drop}, delay {self.p_delay} (up to {self.max_delay}), duplicate "
+            f"{self.p_dup}, seed {g('seed')}")
+
+    def _on_message(self, raw: bytes) -> None:
+        self.counters["received"] += 1
+        # Three draws per message whatever the outcome: the decision of message k depends
+        # on the seed and k only.
+        u_drop, u_delay, u_dup = self.rng.random(3)
+        delay = int(self.rng.integers(1, self.max_delay + 1))
+        if u_drop < self.p_drop:
+            self.counters["dropped"] += 1
+        elif u_delay < self.p_delay:
+            self.counters["delayed"] += 1
+            self.held.append([delay, raw])
+        else:
+            self._forward(raw)
+            if u_dup < self.p_dup:
+                self.counters["duplicated"] += 1
+                self._forward(raw)
+        self._release()
+
+    def _release(self) -> None:
+        """One arrival passed: publish the held messages whose delay is over (after the newer
+        message just forwarded, hence reordered)."""
+        keep = []
+        for entry in self.held:
+            entry[0] -= 1
+            if entry[0] < 0:
+                self.counters["reordered"] += 1
+                self._forward(entry[1])
+            else:
+                keep.append(entry)
+        self.held = keep
+
+    def _forward(self, raw: bytes) -> None:
+        self.pub.publish(raw)
+        self.counters["forwarded"] += 1
+
+    def diagnostic_status(self) -> DiagnosticStatus:
+        level = DiagnosticStatus.WARN if self.counters["dropped"] or \
+            self.counters["delayed"] else DiagnosticStatus.OK
+        return rc.status("fault_relay", level, "injecting faults",
+                         list(self.counters.items()) + [("held", len(self.held))])
+
+    def _publish_diagnostics(self) -> None:
+        msg = DiagnosticArray()
+        msg.header.stamp = self.get_clock().now().to_msg()
+        msg.status = [self.diagnostic_status()]
+        self.diag_pub.publish(msg)
+
+
+def main(args=None):
+    run_node(FaultRelay, args)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,380 @@
+"""ROS 2 node `plant_sim`: the sampled plant (rov_adaptive_control.sim.plant.PlantSimulator) on topics.
+
+Publishes the measured state (/rov/odometry), the true state (/rov/odometry/ground_truth),
+/clock (mission time t_n = n h) and /diagnostics; subscribes /rov/wrench.
+
+Lock-step protocol (mode = lockstep):
+  * start: wait until the controller (a subscriber of odometry and a publisher of the wrench),
+    the reference (a subscriber of /clock, a publisher of every topic in start_publishers) and
+    min_ground_truth_subscribers readers of the ground truth (min_odometry_subscribers of the
+    measured state) are matched, then publish sample 0;
+  * at sample n: publish /clock = t_n, the ground truth, then the measurement of sample n
+    (noise drawn once per sample: 6 eta then 6 nu draws, as simulate() does);
+  * advance to t_(n+1) (plant.step with that wrench held, ZOH) only when the wrench stamped
+    t_n arrives. Until then sample n is re-published unchanged every republish_period_s (a
+    late-joining or restarted controller is fine; the controller answers a repeat with the
+    same wrench);
+  * timeout rule: when no wrench stamped t_n came within wrench_timeout_s (wall time) the plant
+    advances without it (see stale_wrench_policy), counts it in `wrench_timeouts` and warns.
+    Wrenches stamped other than t_n are ignored and counted.
+  * end: after duration_s (round(duration_s / h) samples, as Scenario.steps) it stops stepping
+    and publishes a final diagnostic with finished = true; it keeps spinning until shut down.
+Real-time (mode = realtime): the same start condition; then a wall timer at 1/h steps the
+plant with the wrench stamped t_n if it came, else by stale_wrench_policy, and counts
+`late_wrenches` (no wrench stamped t_n by the tick). It keeps the latest wrench stamped t_n
+and the one stamped t_(n+1) apart (a controller in failsafe sends its stop stamped t_(n+1));
+others are ignored and counted. /clock is published in both modes (mission time). Once the
+controller answers, the tick publishes odometry n alone; /clock t_n, the ground truth of n
+and the due diagnostics follow when the wrench stamped t_n is in, or at the next tick when
+it is not. Their readers (reference, recorders, monitors) then run after the control
+exchange instead of beside it: on 2 cores that took the p99 wrench latency from 4.4 to
+2.4 ms (dds_bench).
+Wrench latency (both modes): from odometry n handed to DDS to the first wrench stamped t_n
+received by this node (the reader's DDS reception time stamp; the wrench is applied at the
+next tick in real time, at once in lock-step), in a 10 us histogram; its p50, p99 and max are
+in /diagnostics (wrench_latency_*_ms).
+stale_wrench_policy (what the thrusters get over a sample whose wrench is missing):
+  "zero" (default): a wrench is valid for the sample it is stamped for only, as a thruster
+  interface with a command timeout of one sample. "hold": the previously applied wrench
+  (ZOH of the latest). Holding is unsafe with the paper's deadbeat gains (K_p = I/h,
+  K_v = M_lower/h): with 30 % of the samples missing, DAC diverged within 30 s in every seed
+  tried, while with "zero" it tracked to ~6 cm (issue #4, fault relay).
+"""
+import time
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from geometry_msgs.msg import WrenchStamped
+from nav_msgs.msg import Odometry
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
+
+from rov_adaptive_control.ros import conversions as rc
+from rov_adaptive_control.ros.endpoints import publisher, subscription, unheard_note
+from rov_adaptive_control.sim.latency import LatencyHistogram
+from rov_adaptive_control.sim.reference import PATH_NAMES, make_path
+from rov_adaptive_control.ros.parameters import (CLOCK_QOS, RECORD_QOS, STREAM_QOS, check_vector, declare,
+                                             run_node)
+from rov_adaptive_control.sim.scenario import Scenario, plant_params
+from rov_adaptive_control.sim.plant import PlantSimulator
+
+MODES = ("lockstep", "realtime")
+# A wrench later than this many samples is not timed (its odometry's send time is dropped).
+LATENCY_WINDOW_SAMPLES = 100
+STALE_WRENCH_POLICIES = ("zero", "hold")
+
+
+class PlantNode(Node):
+    """The plant simulator node; kwargs go to rclpy.node.Node (context, parameter_overrides)."""
+
+    def __init__(self, **kwargs):
+        super().__init__("plant_sim", **kwargs)
+        p = self._declare_parameters()
+        self.mode = p["mode"]
+        self.hold_stale = p["stale_wrench_policy"] == "hold"
+        self.h_s = p["h_s"]
+        scenario = Scenario(path=p["path"], duration_s=p["duration_s"], h_s=p["h_s"],
+                            substeps=p["substeps"], noise=p["noise"],
+                            noise_scale=p["noise_scale"], seed=p["seed"],
+                            mass_events=p["mass_events"],
+                            initial_offset=tuple(p["initial_offset"]))
+        scenario.validate()
+        path = make_path(scenario.path)
+        params = plant_params(scenario, path)
+        self.noise = params.noise
+        self.plant = PlantSimulator(params, scenario.h_s,
+                                    path.sample(0.0).eta_r + np.asarray(scenario.initial_offset),
+                                    seed=scenario.seed)
+        self.steps = scenario.steps
+        self.sigma_eta = np.asarray(self.noise.sigma_eta) if self.noise.enabled else np.zeros(6)
+        self.sigma_nu = np.asarray(self.noise.sigma_nu) if self.noise.enabled else np.zeros(6)
+
+        self.odom_pub = publisher(self, Odometry, p["odometry_topic"], STREAM_QOS)
+        self.truth_pub = publisher(self, Odometry, p["ground_truth_topic"], RECORD_QOS)
+        self.diag_pub = publisher(self, DiagnosticArray, "/diagnostics", 10)
+        self.clock_pub = publisher(self, Clock, "/clock", CLOCK_QOS) \
+            if p["publish_clock"] else None
+        self.wrench_sub = subscription(self, WrenchStamped, p["wrench_topic"], self._on_wrench,
+                                       STREAM_QOS)
+
+        self.started = False
+        self.finished = False
+        self.tau_held = np.zeros(6)
+        # realtime: the latest wrench stamped t_n and the one stamped t_(n+1), by sample (a
+        # controller in failsafe sends a stop stamped t_(n+1) that must not displace t_n's)
+        self.tau_by_sample = {}
+        self.counters = dict(wrenches_received=0, wrenches_ignored=0, wrench_timeouts=0,
+                             late_wrenches=0, republished=0, invalid_wrenches=0)
+        self.events_applied = []
+        self.wrench_latency = LatencyHistogram()
+        self._odometry_sent_ns = {}     # n -> when odometry n was first handed to DDS
+        self._sample_msgs = None        # (clock, truth, odom) of the current sample
+        self._held_back = None          # realtime: (clock, truth) of sample n until wrench n
+        self._sample_wall_s = 0.0
+        self._last_publish_wall_s = 0.0
+        self._last_diag_wall_s = 0.0
+        self._last_wait_log_s = self._wall_s()
+        period = self.h_s if self.mode == "realtime" else min(0.05, p["republish_period_s"])
+        self.timer = self.create_timer(period, self._on_timer)
+        self.get_logger().info(
+            f"plant_sim: mode {self.mode}, h = {self.h_s} s, {self.steps} samples, noise "
+            f"{'on' if self.noise.enabled else 'off'} (seed {scenario.seed}), mass events "
+            f"{[e.name for e in params.mass_events]}")
+
+    # --- parameters -----------------------------------------------------------------------
+    def _declare_parameters(self) -> dict:
+        ro = dict(read_only=True)
+        specs = [
+            ("mode", "lockstep", "lockstep: advance to t_(n+1) only on the wrench stamped t_n; "
+             "realtime: wall timer at 1/h, ZOH of the latest wrench", ro, None, None,
+             "one of: " + ", ".join(MODES)),
+            ("path", "paper_mission", "reference path whose eta_r(0) (+ initial_offset) is the "
+             "initial pose", ro, None, None, "one of: " + ", ".join(PATH_NAMES)),
+            ("initial_offset", [0.0] * 6, "eta(0) - eta_r(0): m (x, y, z), rad (phi, theta, "
+             "psi)", ro, -1e3, 1e3, "6 elements"),
+            ("h_s", 0.05, "sampling period h, s", ro, 1e-4, 10.0, ""),
+            ("substeps", 10, "RK4 substeps per sample (wrench held over the sample)", ro, 1,
+             1000, ""),
+            ("noise", False, "measurement noise on (Gaussian, the note's sigmas)", ro, None,
+             None, ""),
+            ("noise_scale", 1.0, "factor on the noise sigmas, dimensionless", ro, 0.0, 100.0, ""),
+            ("seed", 0, "seed of numpy.random.default_rng for the noise", ro, 0, 2**31 - 1, ""),
+            ("mass_events", True, "apply the payload mass steps of the path (Section V)", ro,
+             None, None, ""),
+            ("duration_s", 300.0, "run length, s; the plant stops after round(duration_s/h) "
+             "samples", ro, 1e-3, 1e7, ""),
+            ("wrench_timeout_s", 30.0, "lockstep: wall time to wait for the wrench stamped "
+             "t_n before advancing with the previous wrench (counted), s", {}, 1e-3, 3600.0,
+             ""),
+            ("republish_period_s", 1.0, "lockstep: re-publish sample n this often (wall s) "
+             "while its wrench is missing", {}, 1e-3, 3600.0, ""),
+            ("min_ground_truth_subscribers", 0, "wait for this many ground-truth "
+             "readers before sample 0", ro, 0, 100, ""),
+            ("min_odometry_subscribers", 1, "wait for this many readers of the measured "
+             "state before sample 0 (the controller, and a recorder that must hold sample 0)",
+             ro, 1, 100, ""),
+            ("start_publishers", ["/rov/reference/window"], "topics that must have "
+             "a publisher before sample 0", ro, None, None, ""),
+            ("stale_wrench_policy", "zero", "wrench over a sample without a wrench stamped "
+             "t_n: zero (a command is valid for its sample only) or hold (the previous one)",
+             ro, None, None, "one of: " + ", ".join(STALE_WRENCH_POLICIES)),
+            ("publish_clock", True, "publish /clock (mission time t_n); required in lockstep",
+             ro, None, None, ""),
+            ("odometry_topic", "/rov/odometry", "measured state (nav_msgs/Odometry)", ro, None,
+             None, ""),
+            ("ground_truth_topic", "/rov/odometry/ground_truth", "true state "
+             "(nav_msgs/Odometry)", ro, None, None, ""),
+            ("wrench_topic", "/rov/wrench", "commanded wrench (geometry_msgs/WrenchStamped)", ro,
+             None, None, ""),
+        ]
+        for name, default, desc, extra, lo, hi, constraints in specs:
+            declare(self, name, default, desc, lo=lo, hi=hi, constraints=constraints, **extra)
+        p = {name: self.get_parameter(name).value for name, *_ in specs}
+        if p["mode"] not in MODES:
+            raise ValueError(f"mode must be one of {MODES}, got {p['mode']!r}")
+        if p["stale_wrench_policy"] not in STALE_WRENCH_POLICIES:
+            raise ValueError(f"stale_wrench_policy must be one of {STALE_WRENCH_POLICIES}, "
+                             f"got {p['stale_wrench_policy']!r}")
+        if p["mode"] == "lockstep" and not p["publish_clock"]:
+            raise ValueError("lockstep mode needs publish_clock = true")
+        check_vector("initial_offset", p["initial_offset"], 6, -1e3, 1e3, "m/rad")
+        p["start_publishers"] = [t for t in p["start_publishers"] if t]
+        return p
+
+    # --- helpers --------------------------------------------------------------------------
+    def _wall_s(self) -> float:
+        # CLOCK_MONOTONIC, as the controller's: wall intervals only, and no rclpy Time object
+        # per call (about four calls per sample)
+        return time.monotonic()
+
+    def _peers_ready(self) -> tuple:
+        missing = []
+        need_odometry = self.get_parameter("min_odometry_subscribers").value
+        if self.odom_pub.get_subscription_count() < need_odometry:
+            missing.append(f"{need_odometry} odometry subscriber(s) (controller)")
+        if self.wrench_sub.get_publisher_count() < 1:
+            missing.append("wrench publisher (controller)")
+        if self.clock_pub is not None and self.clock_pub.get_subscription_count() < 1:
+            missing.append("/clock subscriber (reference)")
+        for topic in self.get_parameter("start_publishers").value:
+            if topic and self.count_publishers(topic) < 1:
+                missing.append(f"publisher of {topic}")
+        need = self.get_parameter("min_ground_truth_subscribers").value
+        if self.truth_pub.get_subscription_count() < need:
+            missing.append(f"{need} ground-truth subscriber(s)")
+        return not missing, missing
+
+    def _make_sample(self) -> None:
+        """Measure sample n once (noise drawn here) and keep its messages for re-publishing."""
+        n = self.plant.n
+        stamp = rc.sample_stamp(n, self.h_s)
+        eta_m, nu_m = self.plant.measure()
+        truth = rc.state_to_odometry(stamp, self.plant.eta, self.plant.nu)
+        odom = rc.state_to_odometry(stamp, eta_m, nu_m, self.sigma_eta, self.sigma_nu)
+        self._sample_msgs = (Clock(clock=stamp), truth, odom)
+        self._sample_wall_s = self._wall_s()
+
+    def _publish_bookkeeping(self, clock: Clock, truth: Odometry) -> None:
+        """/clock and the ground truth of a sample; in real time the diagnostics when due
+        as well, so that they too stay out of the control exchange."""
+        if self.clock_pub is not None:
+            self.clock_pub.publish(clock)
+        self.truth_pub.publish(truth)
+        if self.mode == "realtime" and self._wall_s() - self._last_diag_wall_s >= 1.0:
+            self._publish_diagnostics()
+
+    def _release_held_back(self) -> None:
+        if self._held_back is not None:
+            clock, truth = self._held_back
+            self._held_back = None
+            self._publish_bookkeeping(clock, truth)
+
+    def _publish_sample(self) -> None:
+        clock, truth, odom = self._sample_msgs
+        # Before the first wrench the controller may still wait for /clock: no holding back.
+        if self.mode == "realtime" and self.counters["wrenches_received"] > 0:
+            self._held_back = (clock, truth)
+        else:
+            self._publish_bookkeeping(clock, truth)
+        # The first publication of sample n starts its wrench's latency (a re-publication
+        # in lock-step does not restart it). Samples whose wrench never came are dropped
+        # here, so that a missing controller cannot grow the table.
+        n = self.plant.n
+        self._odometry_sent_ns.setdefault(n, time.time_ns())
+        for old in [k for k in self._odometry_sent_ns if k < n - LATENCY_WINDOW_SAMPLES]:
+            del self._odometry_sent_ns[old]
+        self.odom_pub.publish(odom)
+        self._last_publish_wall_s = self._wall_s()
+
+    def _advance(self, tau) -> None:
+        """plant.step over [t_n, t_(n+1)] with tau held; then the next sample or the end."""
+        self.tau_held = np.array(tau, dtype=float)
+        events = self.plant.step(self.tau_held)
+        for name in events:
+            self.events_applied.append((name, self.plant.t_s))
+            self.get_logger().info(f"mass event {name!r} took effect before t = "
+                                   f"{self.plant.t_s:.3f} s")
+        if self.plant.n >= self.steps:
+            self.finished = True
+            self._sample_msgs = None
+            self.get_logger().info(f"finished: {self.plant.n} samples, t = {self.plant.t_s:g} s")
+            self._publish_diagnostics(final=True)
+            return
+        self._make_sample()
+        self._publish_sample()
+
+    # --- callbacks ------------------------------------------------------------------------
+    def _on_wrench(self, msg: WrenchStamped, info) -> None:
+        try:
+            tau = rc.wrench_to_tau(msg)
+            n = rc.sample_index(msg.header.stamp, self.h_s)
+        except ValueError as exc:
+            self.counters["invalid_wrenches"] += 1
+            self.get_logger().warn(f"wrench refused: {exc}", throttle_duration_sec=5.0)
+            return
+        self.counters["wrenches_received"] += 1
+        self._measure_latency(n, info["received_timestamp"])
+        if self.mode == "realtime":
+            if not self.plant.n <= n <= self.plant.n + 1:
+                self.counters["wrenches_ignored"] += 1
+                return
+            self.tau_by_sample[n] = tau
+            if n == self.plant.n:
+                self._release_held_back()
+            return
+        if not self.started or self.finished or self._sample_msgs is None \
+                or n != self.plant.n:
+            self.counters["wrenches_ignored"] += 1   # a repeat or stale answer
+            return
+        self._advance(tau)
+
+    def _measure_latency(self, n: int, received_ns: int) -> None:
+        """Odometry n handed to DDS -> the first wrench stamped t_n taken in by this node's
+        reader (its DDS reception time stamp, the same system clock), late ones included."""
+        sent_ns = self._odometry_sent_ns.pop(n, None)
+        if sent_ns is not None:
+            self.wrench_latency.add((received_ns - sent_ns) * 1e-9)
+
+    def _on_timer(self) -> None:
+        now = self._wall_s()
+        if self.finished:
+            if now - self._last_diag_wall_s >= 1.0:
+                self._publish_diagnostics(final=True)   # repeated for late readers
+            return
+        if not self.started:
+            ready, missing = self._peers_ready()
+            if not ready:
+                if now - self._last_wait_log_s > 5.0:
+                    self._last_wait_log_s = now
+                    self.get_logger().info("waiting for " + ", ".join(missing))
+                return
+            self.started = True
+            self.get_logger().info("peers matched: publishing sample 0")
+            self._make_sample()
+            self._publish_sample()
+            return
+        if self.mode == "realtime":
+            self._realtime_tick()
+        else:
+            self._lockstep_watchdog(now)
+            if now - self._last_diag_wall_s >= 1.0:
+                self._publish_diagnostics()
+
+    def _without_wrench(self) -> np.ndarray:
+        """The wrench over a sample whose own wrench is missing (stale_wrench_policy)."""
+        return self.tau_held if self.hold_stale else np.zeros(6)
+
+    def _realtime_tick(self) -> None:
+        self._release_held_back()       # sample n's wrench did not come
+        tau = self.tau_by_sample.pop(self.plant.n, None)
+        if tau is None:
+            self.counters["late_wrenches"] += 1
+            tau = self._without_wrench()
+        self._advance(tau)
+
+    def _lockstep_watchdog(self, now: float) -> None:
+        if now - self._sample_wall_s >= self.get_parameter("wrench_timeout_s").value:
+            self.counters["wrench_timeouts"] += 1
+            self.get_logger().warn(
+                f"no wrench stamped t = {self.plant.t_s:.3f} s within "
+                f"{self.get_parameter('wrench_timeout_s').value} s: advancing with "
+                f"{'the previous' if self.hold_stale else 'a zero'} wrench "
+                f"(timeouts: {self.counters['wrench_timeouts']})")
+            self._advance(self._without_wrench())
+        elif now - self._last_publish_wall_s >= self.get_parameter("republish_period_s").value:
+            self.counters["republished"] += 1
+            self._publish_sample()
+
+    def diagnostic_status(self, final: bool = False) -> DiagnosticStatus:
+        bad = self.counters["wrench_timeouts"] + self.counters["late_wrenches"]
+        message = "finished" if self.finished else ("running" if self.started else "waiting")
+        unheard = unheard_note(self, "wrench", self.wrench_sub)
+        if unheard:
+            message += "; " + unheard
+        level = DiagnosticStatus.WARN if bad or unheard else DiagnosticStatus.OK
+        items = [("mode", self.mode), ("sample", self.plant.n), ("t_s", rc.fmt(self.plant.t_s)),
+                 ("steps", self.steps), ("started", self.started),
+                 ("finished", self.finished), ("final", final),
+                 ("noise", self.noise.enabled),
+                 ("mass_events_applied", ",".join(f"{n}@{t:.3f}" for n, t in self.events_applied))]
+        items += list(self.counters.items())
+        latency = self.wrench_latency
+        items += [("wrench_latency_samples", latency.count)]
+        items += [(f"wrench_latency_{name}_ms", rc.fmt(latency.quantile(q) * 1e3))
+                  for name, q in (("p50", 0.5), ("p99", 0.99), ("max", 1.0))]
+        return rc.status("plant_sim", level, message, items)
+
+    def _publish_diagnostics(self, final: bool = False) -> None:
+        self._last_diag_wall_s = self._wall_s()
+        msg = DiagnosticArray()
+        msg.header.stamp = rc.sample_stamp(self.plant.n, self.h_s)
+        msg.status = [self.diagnostic_status(final)]
+        self.diag_pub.publish(msg)
+
+
+def main(args=None):
+    run_node(PlantNode, args)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,118 @@
+"""ROS 2 node `mcap_recorder`: records every /rov topic, /clock and /diagnostics to one
+rosbag2-compatible MCAP file (`ros2 bag info`, `ros2 bag play` and Foxglove open it).
+
+Topics are discovered from the graph (every discovery_period_s) and recorded as the CDR bytes
+the middleware delivers (raw subscriptions), under the QoS rosbag2 would request: reliable /
+transient-local when every publisher offers it, so a recorder that joins late still receives
+the kept history of the RECORD_QOS streams (1000 samples). The file is complete (summary,
+rosbag2 metadata) once the node is destroyed: Ctrl-C, or the end of `rov-mission --record`.
+
+    mcap_recorder --ros-args -p output:=run.mcap
+"""
+import time
+from dataclasses import dataclass
+
+from rclpy.node import Node
+
+from rov_adaptive_control.io.recording import (McapBag, TopicSelection, TopicTap,
+                                            validate_tap_settings)
+from rov_adaptive_control.ros.parameters import declare, declare_tap_parameters, run_node
+
+
+@dataclass(frozen=True)
+class RecorderConfig:
+    """output: the .mcap file; selection: the topics; depth: queue of each subscription
+    (messages); discovery_period_s: how often the graph is searched for new topics, s."""
+    output: str = "rov.mcap"
+    selection: TopicSelection = TopicSelection()
+    depth: int = 1000
+    discovery_period_s: float = 0.2
+
+    def validate(self) -> None:
+        if not self.output.endswith(".mcap"):
+            raise ValueError(f"RecorderConfig.output must end in .mcap, got {self.output!r}")
+        validate_tap_settings("RecorderConfig", self.depth, self.discovery_period_s)
+        self.selection.validate()
+
+
+class RecorderNode(Node):
+    """kwargs go to rclpy.node.Node (context, parameter_overrides)."""
+
+    def __init__(self, **kwargs):
+        super().__init__("mcap_recorder", **kwargs)
+        ro = dict(read_only=True)
+        declare(self, "output", "rov.mcap", "the MCAP file written (rosbag2 layout, one file)",
+                constraints="a path ending in .mcap", **ro)
+        selection, depth, period_s = declare_tap_parameters(self, "record", 1000)
+        self.config = RecorderConfig(output=self.get_parameter("output").value,
+                                     selection=selection, depth=depth,
+                                     discovery_period_s=period_s)
+        self.config.validate()
+        self.bag = McapBag(self.config.output)
+        self.last_message_wall_s = time.monotonic()
+        self.tap = TopicTap(self, self.config.selection, self.config.depth,
+                            self.config.discovery_period_s, self.bag.add_topic, self._on_message)
+        self.get_logger().info(f"recording to {self.config.output}")
+
+    def _on_message(self, tapped, data, receive_ns, source_ns, sequence) -> None:
+        self.bag.write(tapped.topic, data, receive_ns, source_ns or receive_ns, sequence)
+        self.last_message_wall_s = time.monotonic()
+
+    def drain(self, executor, quiet_s: float = 0.3, deadline_s: float = 5.0) -> None:
+        """Spin `executor` until no message came for quiet_s (wall) or deadline_s passed, so
+        that what the publishers already sent reaches the file before it is closed."""
+        end = time.monotonic() + deadline_s
+        while time.monotonic() < end and time.monotonic() - self.last_message_wall_s < quiet_s:
+            executor.spin_once(timeout_sec=0.05)
+
+    def destroy_node(self):
+        self.bag.close()
+        counts = self.bag.counts()
+        self.get_logger().info(f"wrote {self.config.output}: {sum(counts.values())} messages "
+                               f"on {len(counts)} topics")
+        return super().destroy_node()
+
+
+
+class MissionTaps:
+    """The optional taps of `rov-mission` in its own process and executor: a RecorderNode
+    (record = a .mcap path) and a FoxgloveBridgeNode (foxglove_port = a port), either may be
+    None. They join the graph before the vehicle nodes start, so they see every sample."""
+
+    def __init__(self, record, foxglove_port, context, executor, say):
+        from rclpy.parameter import Parameter
+
+        self.executor = executor
+        self.nodes = []
+        self.recorder = None
+        if record is not None:
+            self.recorder = RecorderNode(context=context, parameter_overrides=[
+                Parameter("output", value=str(record))])
+            self.nodes.append(self.recorder)
+            say(f"rov-mission: recording to {record}")
+        if foxglove_port is not None:
+            from rov_adaptive_control.ros.nodes.foxglove_bridge import FoxgloveBridgeNode
+
+            bridge = FoxgloveBridgeNode(context=context, parameter_overrides=[
+                Parameter("port", value=int(foxglove_port))])
+            self.nodes.append(bridge)
+            say(f"rov-mission: Foxglove live view on ws://127.0.0.1:{bridge.port}")
+        for node in self.nodes:
+            executor.add_node(node)
+
+    def close(self, drain: bool) -> None:
+        """drain: first let the messages already sent reach the recording."""
+        if drain and self.recorder is not None:
+            self.recorder.drain(self.executor)
+        for node in self.nodes:
+            self.executor.remove_node(node)
+            node.destroy_node()
+        self.nodes = []
+
+
+def main(args=None):
+    run_node(RecorderNode, args)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,131 @@
+"""ROS 2 node `reference_path`: serves eta_r, eta_r_dot and v_r of a core reference path.
+
+Topics (frames world_ned / base_link_frd):
+  /rov/reference         nav_msgs/Odometry at t_n: pose = eta_r, twist = v_r (body frame).
+  /rov/reference/window  trajectory_msgs/MultiDOFJointTrajectory, header stamp t_n, points
+                         t_n, t_(n+1), ..., t_(n+window_samples-1): transforms = eta_r,
+                         velocities = eta_r_dot in the EARTH frame (Euler-angle rates for the
+                         angular part), exactly what the law needs at t_n and t_(n+1).
+                         Reliable, transient-local, last 1000 kept (late joiners and
+                         recorders get them).
+  /rov/reference/path    nav_msgs/Path of one lap (polyline), transient-local, once.
+
+Timing: with use_sim_time = true it follows /clock: every Clock message t_n (on the sample grid)
+publishes the reference and the window for n. Otherwise a wall timer at 1/h publishes sample
+n = 0, 1, 2, ... stamped n h (mission time since the node started).
+A /clock sample lost on the way (this node more than the /clock depth behind, in real-time
+mode) still gets its /rov/reference, published when the next /clock arrives.
+Ordering: the window published at t_(n-1) already covers t_n and t_(n+1) (window_samples
+>= 3; in real time the plant publishes /clock t_n only after wrench n), and the controller
+in any case waits until it holds the reference for both t_n and t_(n+1) before it answers
+odometry n, so the result never depends on which message arrives first.
+"""
+from nav_msgs.msg import Odometry, Path
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
+from trajectory_msgs.msg import MultiDOFJointTrajectory
+
+from rov_adaptive_control.ros import conversions as rc
+from rov_adaptive_control.ros.endpoints import publisher, subscription
+from rov_adaptive_control.sim.reference import PATH_NAMES, make_path
+from rov_adaptive_control.ros.parameters import CLOCK_QOS, LATCHED_QOS, RECORD_QOS, declare, run_node
+
+
+# At most this many lost /clock samples get their /rov/reference late (a recorder's depth).
+MAX_CATCH_UP = RECORD_QOS.depth
+
+
+class ReferenceNode(Node):
+    """kwargs go to rclpy.node.Node (context, parameter_overrides)."""
+
+    def __init__(self, **kwargs):
+        super().__init__("reference_path", **kwargs)
+        ro = dict(read_only=True)
+        declare(self, "path", "paper_mission", "reference path name", constraints="one of: "
+                + ", ".join(PATH_NAMES), **ro)
+        declare(self, "h_s", 0.05, "sampling period h, s", lo=1e-4, hi=10.0, **ro)
+        declare(self, "window_samples", 10, "samples per reference window (t_n ... "
+                "t_(n+k-1)); at least 3: odometry n finds t_n and t_(n+1) in the window of "
+                "t_(n-1) (in real time /clock t_n follows wrench n)", lo=3, hi=10000, **ro)
+        declare(self, "path_ds_m", 0.5, "spacing of the published nav_msgs/Path, m", lo=1e-3,
+                hi=1e3, **ro)
+        declare(self, "reference_topic", "/rov/reference", "eta_r and v_r (nav_msgs/Odometry)",
+                **ro)
+        declare(self, "window_topic", "/rov/reference/window", "reference window "
+                "(trajectory_msgs/MultiDOFJointTrajectory)", **ro)
+        declare(self, "path_topic", "/rov/reference/path", "whole path (nav_msgs/Path)", **ro)
+        g = lambda name: self.get_parameter(name).value  # noqa: E731
+        self.h_s = g("h_s")
+        self.window_samples = g("window_samples")
+        self.path = make_path(g("path"))
+        self._cache = {}
+        self._point_cache = {}          # n -> (Transform, Twist) shared by overlapping windows
+        self.published = 0
+        self.skipped = 0                # /clock samples missed, their references caught up
+        self.last_n = None
+
+        self.ref_pub = publisher(self, Odometry, g("reference_topic"), RECORD_QOS)
+        self.window_pub = publisher(self, MultiDOFJointTrajectory, g("window_topic"), RECORD_QOS)
+        self.path_pub = publisher(self, Path, g("path_topic"), LATCHED_QOS)
+        self.path_pub.publish(rc.polyline_to_path(rc.seconds_to_stamp(0.0),
+                                                  self.path.polyline(g("path_ds_m"))))
+        self.follows_clock = bool(g("use_sim_time"))
+        if self.follows_clock:
+            self.clock_sub = subscription(self, Clock, "/clock", self._on_clock, CLOCK_QOS)
+            self.timer = None
+        else:
+            self._tick = 0
+            self.timer = self.create_timer(self.h_s, self._on_timer)
+        self.get_logger().info(f"reference_path: {g('path')}, h = {self.h_s} s, window "
+                               f"{self.window_samples}, "
+                               f"{'following /clock' if self.follows_clock else 'wall timer'}")
+
+    def sample(self, n: int):
+        """The core path at t_n = n h (cached; the same float time as simulate())."""
+        s = self._cache.get(n)
+        if s is None:
+            s = self._cache[n] = self.path.sample(n * self.h_s)
+        return s
+
+    def publish_sample(self, n: int) -> None:
+        stamp = rc.sample_stamp(n, self.h_s)
+        samples = [self.sample(n + k) for k in range(self.window_samples)]
+        for cache in (self._cache, self._point_cache):
+            for old in [k for k in cache if k < n]:
+                del cache[old]
+        self.window_pub.publish(rc.references_to_window(stamp, samples, self.h_s, n,
+                                                        self._point_cache))
+        self.ref_pub.publish(rc.reference_to_odometry(stamp, samples[0]))
+        self.published += 1
+        self.last_n = n
+
+    def _on_clock(self, msg: Clock) -> None:
+        try:
+            n = rc.sample_index(msg.clock, self.h_s)
+        except ValueError as exc:
+            self.get_logger().warn(f"/clock ignored: {exc}", throttle_duration_sec=5.0)
+            return
+        if self.last_n is not None and self.last_n < n - 1:
+            # /clock samples lost (a reader this far behind in real time): every sample
+            # still gets its /rov/reference, so that recorders see no hole; the windows of
+            # the past samples would be of no use to the controller any more.
+            self.skipped += n - 1 - self.last_n
+            self.get_logger().warn(f"/clock skipped from {self.last_n} to {n}: "
+                                   f"{self.skipped} samples caught up so far",
+                                   throttle_duration_sec=5.0)
+            for missed in range(max(self.last_n + 1, n - MAX_CATCH_UP), n):
+                self.ref_pub.publish(rc.reference_to_odometry(rc.sample_stamp(missed, self.h_s),
+                                                              self.sample(missed)))
+        self.publish_sample(n)
+
+    def _on_timer(self) -> None:
+        self.publish_sample(self._tick)
+        self._tick += 1
+
+
+def main(args=None):
+    run_node(ReferenceNode, args)
+
+
+if __name__ == "__main__":
+    main()

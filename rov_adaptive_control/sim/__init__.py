@@ -1,0 +1,1 @@
+"""Sim layer: the plant, scenarios, the closed loop, metrics, reference paths. No ROS."""

@@ -1,0 +1,117 @@
+"""The sampled plant: Fossen's model integrated over each sample with the wrench held (ZOH).
+
+The true state (eta, nu) is only ever changed by `step`; `measure` adds noise to copies.
+"""
+import numpy as np
+
+from rov_adaptive_control.model.fossen import RigidBody
+from rov_adaptive_control.sim.fast_dynamics import FastStateDerivative
+from rov_adaptive_control.model.vehicle import PlantParams
+
+# A substep whose start lies within this fraction of h before an event time counts as
+# having reached it, so that t = n h rounding cannot move an event by a whole substep.
+EVENT_TIME_TOLERANCE = 1e-9
+
+
+class PlantSimulator:
+    """The case study's ROV sampled at h_s.
+
+    eta0, nu0 : (6,) initial true pose (NED, m and rad) and body velocity (FRD).
+    seed : seed of numpy.random.default_rng for the measurement noise.
+    """
+
+    def __init__(self, params: PlantParams, h_s: float, eta0, nu0=None, t0_s: float = 0.0,
+                 seed: int = 0):
+        params.validate()
+        if not np.isfinite(h_s) or h_s <= 0.0:
+            raise ValueError(f"h_s must be finite and > 0, got {h_s!r}")
+        self.params = params
+        self.h_s = float(h_s)
+        self.t0_s = float(t0_s)
+        self._events = sorted(params.mass_events, key=lambda e: e.t_s)
+        self._configurations = self._mass_configurations()
+        self._derivatives = [FastStateDerivative(body) for body in self._configurations]
+        self._rng = np.random.default_rng(seed)
+        self.n = 0
+        self.eta = np.array(eta0, dtype=float)
+        self.nu = np.zeros(6) if nu0 is None else np.array(nu0, dtype=float)
+        self._applied_events = 0
+
+    def _mass_configurations(self) -> list:
+        vehicle = self.params.vehicle
+        M_b = np.asarray(vehicle.M_b, dtype=float)
+        M_a = np.asarray(vehicle.M_a, dtype=float)
+        configurations = [RigidBody.from_params(vehicle, M_b, M_a)]
+        for event in self._events:
+            M_b = M_b + np.asarray(event.delta_M_b)
+            M_a = M_a + np.asarray(event.delta_M_a)
+            if np.any(M_b + M_a <= 0.0):
+                raise ValueError(f"mass event {event.name!r} makes M_b + M_a non-positive")
+            configurations.append(RigidBody.from_params(vehicle, M_b, M_a))
+        return configurations
+
+    @property
+    def t_s(self) -> float:
+        """Time of the current sample, t_n = t0 + n h, s."""
+        return self.t0_s + self.n * self.h_s
+
+    def configuration_index(self, t_s: float) -> int:
+        """How many mass events have happened by t_s (0 = nominal masses)."""
+        tolerance = EVENT_TIME_TOLERANCE * self.h_s
+        return sum(1 for event in self._events if t_s >= event.t_s - tolerance)
+
+    def _substep_runs(self, t_n: float, dt: float, substeps: int) -> list:
+        """[(configuration index, number of substeps), ...] over the sample, in order.
+
+        Substep k starts at t_n + k dt and uses the masses in force then. The index is
+        monotonic in t, so equal indices at the first and last starts mean one run: the
+        usual case, checked with two look-ups instead of one per substep.
+        """
+        first = self.configuration_index(t_n)
+        if first == self.configuration_index(t_n + (substeps - 1) * dt):
+            return [(first, substeps)]
+        runs = []
+        for k in range(substeps):
+            index = self.configuration_index(t_n + k * dt)
+            if runs and runs[-1][0] == index:
+                runs[-1] = (index, runs[-1][1] + 1)
+            else:
+                runs.append((index, 1))
+        return runs
+
+    def rigid_body(self, t_s: float = None) -> RigidBody:
+        """The vehicle's matrices in force at t_s (default: now)."""
+        return self._configurations[self.configuration_index(self.t_s if t_s is None else t_s)]
+
+    def measure(self) -> tuple:
+        """(eta_m, nu_m) (6,) each: the true state plus this sample's noise draws.
+
+        With noise on, draws 6 standard normals for eta, then 6 for nu (the note's order).
+        """
+        noise = self.params.noise
+        if not noise.enabled:
+            return self.eta.copy(), self.nu.copy()
+        eta_m = self.eta + np.asarray(noise.sigma_eta) * self._rng.standard_normal(6)
+        nu_m = self.nu + np.asarray(noise.sigma_nu) * self._rng.standard_normal(6)
+        return eta_m, nu_m
+
+    def step(self, tau: np.ndarray) -> list:
+        """Integrate from t_n to t_(n+1) with tau (6,) N and N m held, and return the names
+        of the mass events that took effect during the sample.
+
+        Each RK4 substep uses the masses in force at its start time (the note).
+        """
+        tau = np.asarray(tau, dtype=float)
+        if tau.shape != (6,) or not np.all(np.isfinite(tau)):
+            raise ValueError(f"tau must be a finite (6,) wrench, got {tau!r}")
+        substeps = self.params.substeps
+        dt = self.h_s / substeps
+        t_n = self.t_s
+        x = np.concatenate([self.eta, self.nu])
+        before = self._applied_events
+        for index, count in self._substep_runs(t_n, dt, substeps):
+            self._applied_events = max(self._applied_events, index)
+            x = self._derivatives[index].integrate(x, tau, dt, count)
+        self.eta, self.nu = x[:6], x[6:]
+        self.n += 1
+        return [event.name for event in self._events[before:self._applied_events]]

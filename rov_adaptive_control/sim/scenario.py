@@ -1,0 +1,62 @@
+"""A scenario: what the vehicle is asked to do, and the plant it is done with.
+
+ROS-free and control-free: the plant node builds its plant from it as the offline simulator
+does.
+"""
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from rov_adaptive_control.model.vehicle import (NoiseParams, PlantParams, VehicleParams,
+                                                paper_mass_events)
+
+# Steady-state window: from this long after the last mass event (docs/equations.md, Metrics).
+STEADY_STATE_DELAY_S = 50.0
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """What the vehicle is asked to do and under which conditions.
+
+    initial_offset : (6,) eta(0) - eta_r(0), m and rad. noise_scale multiplies the note's
+    sigmas. mass_events : whether the payload steps of Section V happen (at the path's
+    event times).
+    """
+    path: str = "paper_mission"
+    duration_s: float = 300.0
+    h_s: float = 0.05
+    substeps: int = 10
+    noise: bool = False
+    noise_scale: float = 1.0
+    seed: int = 0
+    mass_events: bool = True
+    initial_offset: tuple = (0.0,) * 6
+    vehicle: VehicleParams = field(default_factory=VehicleParams)
+
+    def validate(self) -> None:
+        for name in ("duration_s", "h_s"):
+            value = getattr(self, name)
+            if not np.isfinite(value) or value <= 0.0:
+                raise ValueError(f"Scenario.{name} must be finite and > 0, got {value!r}")
+        if len(self.initial_offset) != 6 or not np.all(np.isfinite(self.initial_offset)):
+            raise ValueError(f"Scenario.initial_offset must be 6 finite numbers, "
+                             f"got {self.initial_offset!r}")
+
+    @property
+    def steps(self) -> int:
+        return int(round(self.duration_s / self.h_s))
+
+
+def plant_params(scenario: Scenario, path) -> PlantParams:
+    """The plant of a scenario: the vehicle, its mass events and noise."""
+    events = paper_mass_events(*path.mass_event_times_s) \
+        if scenario.mass_events and len(path.mass_event_times_s) == 2 else ()
+    noise = NoiseParams(enabled=scenario.noise).scaled(scenario.noise_scale)
+    return PlantParams(scenario.vehicle, events, noise, scenario.substeps)
+
+
+def steady_state_start_s(scenario: Scenario, path) -> float:
+    """Start of the steady-state window: 50 s after the last mass event, else mid-run."""
+    if path.mass_event_times_s:
+        return max(path.mass_event_times_s) + STEADY_STATE_DELAY_S
+    return 0.5 * scenario.duration_s

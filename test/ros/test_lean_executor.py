@@ -1,0 +1,201 @@
+"""LeanExecutor, the executor of every node's main and of the conftest Spinner, serves what
+rclpy's SingleThreadedExecutor serves: subscriptions with and without MessageInfo, timers (a
+cancelled one stays quiet), entities created and destroyed from callbacks, and, handed to the
+base executor, parameter services, guard conditions and coroutine callbacks. A callback's
+exception leaves spin_once."""
+import threading
+import time
+
+import pytest
+from std_msgs.msg import Int32
+
+from conftest import DEADLINE_S, parameter_client, wait_future
+
+
+def wait_until(predicate, what):
+    end = time.monotonic() + DEADLINE_S
+    event = threading.Event()
+    while not predicate():
+        if time.monotonic() > end:
+            pytest.fail(f"timed out waiting for {what}")
+        event.wait(0.01)
+
+
+def publish_until(pub, predicate, what):
+    """Publish increasing integers until predicate() holds (late matching is fine)."""
+    i = 0
+    end = time.monotonic() + DEADLINE_S
+    event = threading.Event()
+    while not predicate():
+        if time.monotonic() > end:
+            pytest.fail(f"timed out waiting for {what}")
+        pub.publish(Int32(data=i))
+        i += 1
+        event.wait(0.01)
+
+
+def make_node(spinner, name):
+    from rclpy.node import Node
+
+    return spinner.add(Node(name, context=spinner.context))
+
+
+def test_spinner_runs_the_lean_executor(spinner):
+    from rov_adaptive_control.ros.executor import LeanExecutor
+
+    assert type(spinner.executor) is LeanExecutor
+
+
+def test_subscriptions_with_and_without_message_info(spinner):
+    node = make_node(spinner, "lean_subs")
+    plain, with_info = [], []
+    node.create_subscription(Int32, "lean_topic", plain.append, 10)
+    node.create_subscription(Int32, "lean_topic", lambda m, info: with_info.append((m, info)), 10)
+    pub = node.create_publisher(Int32, "lean_topic", 10)
+    publish_until(pub, lambda: plain and with_info, "both subscriptions")
+    msg, info = with_info[-1]
+    assert isinstance(msg, Int32) and isinstance(plain[-1], Int32)
+    assert info["received_timestamp"] >= info["source_timestamp"] > 0
+
+
+def test_timer_cancelled_in_its_callback_stays_quiet(spinner):
+    node = make_node(spinner, "lean_timer")
+    ticks, got = [], []
+
+    def on_tick():
+        ticks.append(time.monotonic())
+        if len(ticks) == 3:
+            timer.cancel()
+
+    timer = node.create_timer(0.005, on_tick)
+    node.create_subscription(Int32, "lean_after_cancel", got.append, 100)
+    pub = node.create_publisher(Int32, "lean_after_cancel", 100)
+    wait_until(lambda: len(ticks) >= 3, "three timer callbacks")
+    # many later wakes, each longer than the period, while the cancelled timer stays quiet
+    publish_until(pub, lambda: len(got) >= 20, "20 messages after the cancel")
+    assert len(ticks) == 3
+
+
+def test_entities_created_and_destroyed_from_callbacks(spinner):
+    """A timer callback creates a subscription and destroys its own timer (as the mission
+    monitor does): the new subscription is served, the timer runs no more."""
+    node = make_node(spinner, "lean_dynamic")
+    ticks, got = [], []
+
+    def on_tick():
+        ticks.append(1)
+        node.create_subscription(Int32, "lean_late_topic", got.append, 10)
+        node.destroy_timer(timer)
+
+    timer = node.create_timer(0.005, on_tick)
+    pub = node.create_publisher(Int32, "lean_late_topic", 10)
+    wait_until(lambda: ticks, "the timer callback")
+    publish_until(pub, lambda: len(got) >= 5, "the subscription created by the timer")
+    assert len(ticks) == 1
+
+
+def test_parameter_services_guard_conditions_and_coroutines(spinner):
+    """What the lean path hands to SingleThreadedExecutor is still served."""
+    from rclpy.parameter import Parameter
+
+    node = make_node(spinner, "lean_params")
+    node.declare_parameter("gain", 1.0)
+    client = parameter_client(spinner, "lean_params")
+    result = wait_future(client.set_parameters([Parameter("gain", value=2.5)]), what="set")
+    assert result.results[0].successful
+    got = wait_future(client.get_parameters(["gain"]), what="get")
+    assert got.values[0].double_value == 2.5 and node.get_parameter("gain").value == 2.5
+
+    fired = threading.Event()
+    guard = node.create_guard_condition(fired.set)
+    guard.trigger()
+    assert fired.wait(DEADLINE_S), "guard condition callback"
+
+    seen = []
+
+    async def on_msg(msg):
+        seen.append(msg.data)
+
+    node.create_subscription(Int32, "lean_coroutine", on_msg, 10)
+    pub = node.create_publisher(Int32, "lean_coroutine", 10)
+    publish_until(pub, lambda: seen, "the coroutine subscription")
+
+
+def test_callback_exception_leaves_spin_once(ros_context):
+    from rclpy.node import Node
+
+    from rov_adaptive_control.ros.executor import LeanExecutor
+
+    executor = LeanExecutor(context=ros_context)
+    node = Node("lean_raises", context=ros_context)
+    executor.add_node(node)
+
+    def on_msg(_msg):
+        raise RuntimeError("callback failed")
+
+    node.create_subscription(Int32, "lean_raise", on_msg, 10)
+    pub = node.create_publisher(Int32, "lean_raise", 10)
+    end = time.monotonic() + DEADLINE_S
+    with pytest.raises(RuntimeError, match="callback failed"):
+        while time.monotonic() < end:
+            pub.publish(Int32(data=1))
+            executor.spin_once(timeout_sec=0.05)
+    executor.shutdown(timeout_sec=10.0)
+    node.destroy_node()
+
+
+def test_timer_cancelled_by_a_callback_of_the_same_wake(ros_context):
+    """A subscription callback cancels a timer that is ready in the same wake: the timer's
+    callback must not run (rcl refuses to call a cancelled timer)."""
+    from rclpy.node import Node
+
+    from rov_adaptive_control.ros.executor import LeanExecutor
+
+    executor = LeanExecutor(context=ros_context)
+    node = Node("lean_same_wake", context=ros_context)
+    executor.add_node(node)
+    ticks, got = [], []
+    timer = node.create_timer(0.01, lambda: ticks.append(1))
+    node.create_subscription(Int32, "lean_cancel", lambda m: (got.append(m), timer.cancel()), 10)
+    pub = node.create_publisher(Int32, "lean_cancel", 10)
+    wait_until(lambda: pub.get_subscription_count() == 1, "the reader matched")
+    wait_until(lambda: timer.time_until_next_call() < 0, "the timer due")
+    pub.publish(Int32(data=1))      # same process: in the reader's history when this returns
+    executor.spin_once(timeout_sec=DEADLINE_S)
+    assert got and not ticks and timer.is_canceled()
+    executor.shutdown(timeout_sec=10.0)
+    node.destroy_node()
+
+
+def test_subscription_created_in_a_wake_that_also_serves_the_base_path(ros_context):
+    """A callback creates a subscription in a wake in which a guard condition goes to the
+    base executor as well (its own wait then sees the executor's wake-up first): the new
+    subscription is served all the same."""
+    from rclpy.node import Node
+
+    from rov_adaptive_control.ros.executor import LeanExecutor
+
+    executor = LeanExecutor(context=ros_context)
+    node = Node("lean_create_and_guard", context=ros_context)
+    executor.add_node(node)
+    guard_calls, late = [], []
+    guard = node.create_guard_condition(lambda: guard_calls.append(1))
+    node.create_subscription(
+        Int32, "lean_first",
+        lambda _m: node.create_subscription(Int32, "lean_second", late.append, 10), 10)
+    first = node.create_publisher(Int32, "lean_first", 10)
+    second = node.create_publisher(Int32, "lean_second", 10)
+    wait_until(lambda: first.get_subscription_count() == 1, "the first reader matched")
+    executor.spin_once(timeout_sec=0)           # the wake-ups of the set-up are served
+    guard.trigger()
+    first.publish(Int32(data=1))    # same process: in the reader's history when this returns
+    executor.spin_once(timeout_sec=DEADLINE_S)
+    assert guard_calls, "the guard condition was served in the same wake"
+    wait_until(lambda: second.get_subscription_count() == 1, "the second reader matched")
+    end = time.monotonic() + DEADLINE_S
+    while not late and time.monotonic() < end:
+        second.publish(Int32(data=2))
+        executor.spin_once(timeout_sec=0.05)
+    assert late, "the subscription created by a callback was never served"
+    executor.shutdown(timeout_sec=10.0)
+    node.destroy_node()

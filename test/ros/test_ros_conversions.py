@@ -1,0 +1,113 @@
+"""ros_conversions: the one module between messages and the core's arrays."""
+import numpy as np
+import pytest
+
+from rov_adaptive_control.ros import conversions as rc
+from rov_adaptive_control.sim.reference import make_path
+
+H = 0.05
+
+
+def test_stamps_map_back_to_sample_indices():
+    for n in (0, 1, 3, 1199, 123456):
+        stamp = rc.sample_stamp(n, H)
+        assert rc.sample_index(stamp, H) == n
+        assert rc.stamp_to_seconds(stamp) == pytest.approx(n * H, abs=1e-9)
+    with pytest.raises(ValueError, match="not a sample time"):
+        rc.sample_index(rc.seconds_to_stamp(0.123), H)
+    with pytest.raises(ValueError):
+        rc.seconds_to_stamp(-1.0)
+
+
+def test_odometry_round_trip_frames_and_covariance():
+    eta = np.array([1.0, -2.0, 5.0, 0.1, -0.2, 3.0])
+    nu = np.array([0.5, 0.1, -0.2, 0.01, 0.02, -0.03])
+    msg = rc.state_to_odometry(rc.sample_stamp(2, H), eta, nu, [0.1] * 6, [0.2] * 6)
+    assert (msg.header.frame_id, msg.child_frame_id) == ("world_ned", "base_link_frd")
+    eta_back, nu_back = rc.odometry_to_state(msg)
+    np.testing.assert_allclose(eta_back, eta, atol=1e-14)
+    np.testing.assert_array_equal(nu_back, nu)
+    assert np.allclose(np.diag(np.reshape(msg.pose.covariance, (6, 6))), 0.01)
+    # psi comes back wrapped
+    eta[5] = 2 * np.pi + 0.5
+    back = rc.odometry_to_state(rc.state_to_odometry(rc.sample_stamp(0, H), eta, nu))[0]
+    assert back[5] == pytest.approx(0.5, abs=1e-12)
+    msg.child_frame_id = "base_link"
+    with pytest.raises(ValueError, match="base_link_frd"):
+        rc.odometry_to_state(msg)
+
+
+def test_wrench_round_trip_is_exact_and_checks_frame():
+    tau = np.array([1e3, -2.5, 3.0, 1e-3, -42.0, 7.0])
+    msg = rc.tau_to_wrench(rc.sample_stamp(4, H), tau)
+    np.testing.assert_array_equal(rc.wrench_to_tau(msg), tau)
+    msg.header.frame_id = "world_ned"
+    with pytest.raises(ValueError):
+        rc.wrench_to_tau(msg)
+
+
+def test_window_round_trip_gives_the_core_samples():
+    path = make_path("paper_mission")
+    samples = [path.sample((7 + k) * H) for k in range(4)]
+    msg = rc.references_to_window(rc.sample_stamp(7, H), samples, H, 7)
+    refs = rc.window_to_references(msg, H)
+    assert sorted(refs) == [7, 8, 9, 10]
+    for sample in samples:
+        back = refs[int(round(sample.t_s / H))]
+        assert back.t_s == sample.t_s
+        np.testing.assert_array_equal(back.eta_r_dot, sample.eta_r_dot)
+        np.testing.assert_allclose(back.eta_r, sample.eta_r, atol=1e-14)
+        np.testing.assert_allclose(back.v_r, sample.v_r, atol=1e-12)
+
+
+def test_windows_built_from_shared_points_equal_fresh_ones():
+    path = make_path("paper_mission")
+    cache = {}
+    for n0 in (5, 6, 7, 9):
+        samples = [path.sample((n0 + k) * H) for k in range(10)]
+        stamp = rc.sample_stamp(n0, H)
+        shared = rc.references_to_window(stamp, samples, H, n0, cache)
+        fresh = rc.references_to_window(stamp, samples, H, n0)
+        assert shared == fresh          # field by field (CDR padding bytes are not defined)
+    assert sorted(cache) == list(range(5, 19))
+
+
+def test_window_cache_reuses_unchanged_points_and_converts_changed_ones():
+    path = make_path("paper_mission")
+    window = lambda n0: rc.references_to_window(  # noqa: E731
+        rc.sample_stamp(n0, H), [path.sample((n0 + k) * H) for k in range(5)], H, n0)
+    cache = {}
+    first = rc.window_to_references(window(20), H, cache)
+    assert sorted(cache) == [20, 21, 22, 23, 24]
+    second = rc.window_to_references(window(21), H, cache)
+    for n in (21, 22, 23, 24):
+        assert second[n] is first[n]                     # the earlier conversion, reused
+    uncached = rc.window_to_references(window(21), H)
+    for n in uncached:
+        np.testing.assert_array_equal(second[n].eta_r, uncached[n].eta_r)
+        np.testing.assert_array_equal(second[n].v_r, uncached[n].v_r)
+    # a re-planned reference: point 22 moves 1 m north; it is converted, not reused
+    replanned = window(21)
+    replanned.points[1].transforms[0].translation.x += 1.0
+    third = rc.window_to_references(replanned, H, cache)
+    assert third[22].eta_r[0] == pytest.approx(uncached[22].eta_r[0] + 1.0, abs=1e-12)
+    assert cache[22][1] is third[22]
+    # a corrupt point that the cache holds (NaN never equals itself) refuses the window
+    # and leaves the cache as it was
+    corrupt = window(21)
+    corrupt.points[2].velocities[0].angular.z = float("nan")
+    with pytest.raises(rc.InputError, match="non-finite"):
+        rc.window_to_references(corrupt, H, cache)
+    assert cache[23][1] is first[23]
+    corrupt.points[2].velocities[0].angular.z = 0.0
+    corrupt.points[3].transforms[0].rotation.w = 2.0
+    with pytest.raises(rc.InputError, match="quaternion"):
+        rc.window_to_references(corrupt, H, cache)
+
+
+def test_status_key_values_read_back_exactly():
+    values = np.array([0.1, 1 / 3, -2e-17])
+    st = rc.status("x", 0, "", rc.vector_items("v", values, ["a", "b", "c"]) + [("k", 1)])
+    parsed = rc.status_values(st)
+    np.testing.assert_array_equal(rc.status_vector(parsed, "v", 3), values)
+    assert parsed["k"] == "1"

@@ -1,0 +1,121 @@
+"""Live tuning of adaptive_controller through the standard parameter services
+(rclpy.parameter_client.AsyncParameterClient): a valid change is in effect at the next sample,
+an invalid one is refused with a reason naming the rule and changes nothing, a multi-parameter
+set is atomic. Each wrench is compared, exactly, with a core law fed the same inputs."""
+import copy
+import math
+
+import numpy as np
+import pytest
+from rclpy.parameter import Parameter, parameter_value_to_python
+
+from conftest import parameter_client, wait_future
+from rov_adaptive_control.control.config import ControllerConfig
+
+H = 0.05
+K_V_PAPER = [1200.0, 1200.0, 1200.0, 100.0, 200.0, 200.0]   # M_lower / h
+
+
+def run_samples(driver, law, count):
+    for _ in range(count):
+        tau, state = driver.step()
+        expected = law.step(*driver.inputs[-1])
+        np.testing.assert_array_equal(tau, expected)
+    return state
+
+
+def set_params(driver, client, params):
+    return wait_future(client.set_parameters(params), what="set_parameters").results
+
+
+def get_values(client, names):
+    response = wait_future(client.get_parameters(names), what="get_parameters")
+    out = []
+    for value in response.values:
+        value = parameter_value_to_python(value)
+        out.append(list(value) if not isinstance(value, (str, bool, int, float)) else value)
+    return out
+
+
+@pytest.mark.timeout(120)
+def test_valid_change_takes_effect_at_next_sample(spinner, controller_driver):
+    driver = controller_driver
+    client = parameter_client(spinner, "adaptive_controller")
+    law = ControllerConfig("DAC").build(H)
+    state = run_samples(driver, law, 5)
+    assert state["gains_revision"] == "0"
+    assert get_values(client, ["K_p", "K_v"]) == [[20.0] * 6, K_V_PAPER]
+
+    results = set_params(driver, client, [Parameter("K_p", value=[10.0] * 6)])
+    assert results[0].successful, results[0].reason
+    unchanged = copy.deepcopy(law)
+    law.set_gains(ControllerConfig("DAC", K_p=[10.0] * 6).build(H).gains)  # estimates kept
+    tau, state = driver.step()
+    np.testing.assert_array_equal(tau, law.step(*driver.inputs[-1]))
+    assert not np.array_equal(tau, unchanged.step(*driver.inputs[-1]))
+    assert state["gains_revision"] == "1" and float(state["K_p[x]"]) == 10.0
+    run_samples(driver, law, 3)
+    assert get_values(client, ["K_p"]) == [[10.0] * 6]
+
+
+INVALID = [
+    ("K_p", [50.0] * 6, "(42)"),                       # 2/h = 40 1/s
+    ("K_v", [3000.0] * 6, "(43)"),                     # (2/h) M_lower = 2400 N s/m
+    ("K_p", [20.0] * 5, "6 elements"),
+    ("K_v", [-1.0] + [100.0] * 5, "outside [0"),
+    ("M_lower", [60.0, math.nan, 60.0, 5.0, 10.0, 10.0], "finite"),
+    ("gamma", [1.0] * 7, "1 or 15 elements"),
+    ("design", "PID", "design must be one of"),
+    ("tau2_rule", "nearest", "tau2_rule must be one of"),
+]
+
+
+@pytest.mark.timeout(120)
+def test_invalid_changes_are_refused_with_the_rule_and_change_nothing(spinner,
+                                                                      controller_driver):
+    driver = controller_driver
+    client = parameter_client(spinner, "adaptive_controller")
+    law = ControllerConfig("DAC").build(H)
+    run_samples(driver, law, 3)
+    names = ["design", "K_p", "K_v", "M_lower", "gamma", "tau2_rule"]
+    before = get_values(client, names)
+    for name, value, rule in INVALID:
+        result = set_params(driver, client, [Parameter(name, value=value)])[0]
+        assert not result.successful, (name, value)
+        assert rule in result.reason, (rule, result.reason)
+        assert "nothing changed" in result.reason
+    assert get_values(client, names) == before
+    state = run_samples(driver, law, 3)
+    assert state["gains_revision"] == "0"
+    # read-only structure
+    result = set_params(driver, client, [Parameter("h_s", value=0.1)])[0]
+    assert not result.successful
+
+
+@pytest.mark.timeout(120)
+def test_multi_parameter_set_is_atomic(spinner, controller_driver):
+    driver = controller_driver
+    client = parameter_client(spinner, "adaptive_controller")
+    law = ControllerConfig("DAC").build(H)
+    run_samples(driver, law, 3)
+
+    # K_p valid, K_v breaks (43): refused as a whole
+    response = wait_future(client.set_parameters_atomically(
+        [Parameter("K_p", value=[10.0] * 6), Parameter("K_v", value=[3000.0] * 6)]))
+    assert not response.result.successful and "(43)" in response.result.reason
+    assert get_values(client, ["K_p", "K_v"]) == [[20.0] * 6, K_V_PAPER]
+    run_samples(driver, law, 2)
+
+    # design DAAC needs 1 or 16 gammas: 15 alone is refused, design + 16 gammas atomically is
+    # accepted; the design change starts a fresh law (estimates reset).
+    assert set_params(driver, client, [Parameter("gamma", value=[1.0] * 15)])[0].successful
+    result = set_params(driver, client, [Parameter("design", value="DAAC")])[0]
+    assert not result.successful and "1 or 16 elements" in result.reason
+    response = wait_future(client.set_parameters_atomically(
+        [Parameter("design", value="DAAC"), Parameter("gamma", value=[0.5] * 16)]))
+    assert response.result.successful, response.result.reason
+    daac = ControllerConfig("DAAC", gamma=[0.5] * 16).build(H)
+    tau, state = driver.step()
+    np.testing.assert_array_equal(tau, daac.step(*driver.inputs[-1]))
+    assert state["design"] == "DAAC" and state["tau2_branch"] == "none"
+    run_samples(driver, daac, 3)

@@ -1,0 +1,72 @@
+"""`rov-sim run` and `rov-sim compare` write what they promise."""
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from rov_adaptive_control.io.run_files import read_timeseries
+from rov_adaptive_control.cli.sim import main
+
+REQUIRED_KEYS = ["design", "h_s", "duration_s", "seed", "noise", "bounded", "rms_pos_m",
+                 "max_pos_m", "rms_att_rad", "max_att_rad", "rms_nu_err", "max_nu_err",
+                 "steps", "wall_time_s"]
+REQUIRED_KEYS += ["ss_" + k for k in REQUIRED_KEYS[6:12]]
+
+
+def test_run_writes_metrics_timeseries_and_figures(tmp_path):
+    out = tmp_path / "run"
+    assert main(["run", "--design", "DAAC", "--duration", "3", "--noise", "on", "--seed", "4",
+                 "--out", str(out), "--quiet"]) == 0
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert set(REQUIRED_KEYS) <= set(metrics)
+    assert metrics["design"] == "DAAC" and metrics["seed"] == 4 and metrics["noise"] == "on"
+    assert metrics["steps"] == 60 and metrics["bounded"] is True
+    assert metrics["ss_rms_pos_m"] is None  # the window starts after the run ends
+    series = read_timeseries(out / "timeseries.csv")
+    assert len(series["t_s"]) == 60 and "U_16_norm" in series and "tau_X_N" in series
+    np.testing.assert_allclose(series["t_s"][:3], [0.0, 0.05, 0.1])
+    pos = np.sqrt(series["err_x_m"] ** 2 + series["err_y_m"] ** 2 + series["err_z_m"] ** 2)
+    assert np.sqrt(np.mean(pos ** 2)) == pytest.approx(metrics["rms_pos_m"], rel=1e-6)
+    for name in ("path_errors.png", "rate_errors.png"):
+        assert (out / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_same_seed_gives_the_same_run_and_another_seed_does_not(tmp_path):
+    def rms(seed, name):
+        out = tmp_path / name
+        main(["run", "--duration", "2", "--noise", "on", "--seed", str(seed), "--out", str(out),
+              "--quiet"])
+        return json.loads((out / "metrics.json").read_text())["rms_pos_m"]
+    assert rms(1, "a") == rms(1, "b") != rms(2, "c")
+
+
+def test_compare_writes_both_designs_overlaid_figures_and_a_table(tmp_path):
+    out = tmp_path / "cmp"
+    assert main(["compare", "--duration", "2", "--out", str(out), "--quiet"]) == 0
+    table = (out / "comparison.md").read_text()
+    assert "| metric | DAC | DAAC |" in table and "RMS position error [m]" in table
+    for design in ("DAC", "DAAC"):
+        assert json.loads((out / design / "metrics.json").read_text())["design"] == design
+    assert (out / "compare_path_errors.png").exists() and (out / "compare_rate_errors.png").exists()
+
+
+def test_gains_breaking_42_are_refused_with_the_reason(tmp_path, capsys):
+    assert main(["run", "--Kp", "50", "--duration", "1", "--out", str(tmp_path), "--quiet"]) == 2
+    assert "(42)" in capsys.readouterr().err
+
+
+def test_console_script_is_installed_and_shows_help():
+    result = subprocess.run([sys.executable, "-m", "rov_adaptive_control.cli.sim", "run", "--help"],
+                            capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0 and "--design" in result.stdout
+
+
+@pytest.mark.parametrize("design", ["PID", "CT"])
+def test_run_takes_the_non_adaptive_baselines(tmp_path, design):
+    assert main(["run", "--design", design, "--duration", "3", "--out", str(tmp_path),
+                 "--quiet"]) == 0
+    metrics = json.loads((tmp_path / "metrics.json").read_text())
+    assert metrics["design"] == design and metrics["bounded"] is True
+    assert metrics["rms_pos_m"] < 0.1
