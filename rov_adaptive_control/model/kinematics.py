@@ -3,13 +3,15 @@
 eta = [x, y, z, phi, theta, psi]: position in the earth frame (NED, m) and zyx Euler
 angles (rad). nu = [u, v, w, p, q, r]: body velocity, m/s and rad/s, FRD.
 
-The control step evaluates J and J^-1 several times per sample, so they are built from
-Python floats (math, one trigonometric evaluation per pose) and one array conversion:
-numpy's per-call cost dominates at 3x3 and 6x6.
+R_zyx, T and T^-1 are each written once, as kernels (rov_adaptive_control.compilation) that
+fill a block of a given array: J, J^-1, the compiled control laws and the plant all call
+them. One gimbal-lock rule, pitch_is_locked, refuses T near theta = +-pi/2.
 """
 import math
 
 import numpy as np
+
+from rov_adaptive_control.compilation import kernel
 
 # T(phi, theta) has 1/cos(theta); closer than this to +-pi/2 it is refused, not evaluated.
 GIMBAL_LOCK_MARGIN_RAD = 1e-3
@@ -29,9 +31,19 @@ def gimbal_lock_error(theta: float) -> GimbalLockError:
         "the Euler-angle rate matrix T(phi, theta) is singular there")
 
 
-def _check_theta(theta: float) -> None:
-    if not math.isfinite(theta) or abs(math.cos(theta)) < MIN_COS_THETA:
-        raise gimbal_lock_error(theta)
+def _cos(angle: float) -> float:
+    """cos of a finite angle; NaN for an infinite or NaN one (math.cos raises on inf)."""
+    return math.cos(angle) if math.isfinite(angle) else math.nan
+
+
+def _sin(angle: float) -> float:
+    return math.sin(angle) if math.isfinite(angle) else math.nan
+
+
+def pitch_is_locked(theta: float) -> bool:
+    """The one gimbal-lock rule: theta (rad) is not finite, or |cos(theta)| < MIN_COS_THETA,
+    where T(phi, theta) (Fossen eq. 2.29) is refused rather than evaluated."""
+    return not (math.isfinite(theta) and abs(math.cos(theta)) >= MIN_COS_THETA)
 
 
 def skew(x: np.ndarray) -> np.ndarray:
@@ -39,54 +51,89 @@ def skew(x: np.ndarray) -> np.ndarray:
     return np.array([[0.0, -x[2], x[1]], [x[2], 0.0, -x[0]], [-x[1], x[0], 0.0]])
 
 
-def _trig(phi: float, theta: float, psi: float) -> tuple:
-    """(cos phi, sin phi, cos theta, sin theta, cos psi, sin psi) as Python floats."""
-    try:
-        return (math.cos(phi), math.sin(phi), math.cos(theta), math.sin(theta),
-                math.cos(psi), math.sin(psi))
-    except ValueError:  # an infinite angle: NaN entries, as numpy gives, not an exception
-        return tuple(float(f(a)) for a in (phi, theta, psi) for f in (np.cos, np.sin))
+def trig(phi: float, theta: float, psi: float) -> tuple:
+    """(cos phi, sin phi, cos theta, sin theta, cos psi, sin psi); NaN for a non-finite angle."""
+    return _cos(phi), _sin(phi), _cos(theta), _sin(theta), _cos(psi), _sin(psi)
 
 
-def _rotation_rows(c: tuple) -> list:
-    """Rows of R_zyx (Fossen eq. 2.18) from _trig's values."""
+def write_rotation(c: tuple, out, row: int, col: int, transpose: bool) -> None:
+    """R_zyx (Fossen eq. 2.18), body FRD to earth NED, into the 3x3 block of out at
+    [row, col] (its transpose R^T = R^-1 when transpose); c = trig(phi, theta, psi).
+    Defined at every angle."""
     cphi, sphi, cth, sth, cpsi, spsi = c
-    return [
-        [cpsi * cth, -spsi * cphi + cpsi * sth * sphi, spsi * sphi + cpsi * cphi * sth],
-        [spsi * cth, cpsi * cphi + sphi * sth * spsi, -cpsi * sphi + sth * spsi * cphi],
-        [-sth, cth * sphi, cth * cphi],
-    ]
+    R = ((cpsi * cth, -spsi * cphi + cpsi * sth * sphi, spsi * sphi + cpsi * cphi * sth),
+         (spsi * cth, cpsi * cphi + sphi * sth * spsi, -cpsi * sphi + sth * spsi * cphi),
+         (-sth, cth * sphi, cth * cphi))
+    for i in range(3):
+        for j in range(3):
+            if transpose:
+                out[row + j, col + i] = R[i][j]
+            else:
+                out[row + i, col + j] = R[i][j]
 
 
-def _rate_rows(c: tuple) -> list:
-    """Rows of T(phi, theta) (Fossen eq. 2.29) from _trig's values."""
-    cphi, sphi, cth, sth = c[:4]
+def write_rates(c: tuple, out, row: int, col: int) -> None:
+    """T(phi, theta) (Fossen eq. 2.29), body rates [p, q, r] to Euler-angle rates, into the
+    3x3 block of out at [row, col]; c = trig(phi, theta, psi). No gimbal-lock check:
+    callers apply pitch_is_locked."""
+    cphi, sphi, cth, sth = c[0], c[1], c[2], c[3]
     tth = sth / cth
-    return [[1.0, sphi * tth, cphi * tth], [0.0, cphi, -sphi], [0.0, sphi / cth, cphi / cth]]
+    out[row, col], out[row, col + 1], out[row, col + 2] = 1.0, sphi * tth, cphi * tth
+    out[row + 1, col], out[row + 1, col + 1], out[row + 1, col + 2] = 0.0, cphi, -sphi
+    out[row + 2, col], out[row + 2, col + 1], out[row + 2, col + 2] = \
+        0.0, sphi / cth, cphi / cth
 
 
-def _rate_inverse_rows(c: tuple) -> list:
-    """Rows of T^-1(phi, theta) (Fossen eq. 2.30) from _trig's values."""
-    cphi, sphi, cth, sth = c[:4]
-    return [[1.0, 0.0, -sth], [0.0, cphi, cth * sphi], [0.0, -sphi, cth * cphi]]
+def write_rate_inverse(c: tuple, out, row: int, col: int) -> None:
+    """T^-1(phi, theta) (Fossen eq. 2.30), Euler-angle rates to body rates, into the 3x3
+    block of out at [row, col]; c = trig(phi, theta, psi). Defined everywhere."""
+    cphi, sphi, cth, sth = c[0], c[1], c[2], c[3]
+    out[row, col], out[row, col + 1], out[row, col + 2] = 1.0, 0.0, -sth
+    out[row + 1, col], out[row + 1, col + 1], out[row + 1, col + 2] = 0.0, cphi, cth * sphi
+    out[row + 2, col], out[row + 2, col + 1], out[row + 2, col + 2] = 0.0, -sphi, cth * cphi
 
 
-def _block_diagonal(top: list, bottom: list) -> np.ndarray:
-    """diag(top, bottom) (6, 6) from two 3x3 row lists, in one array conversion."""
-    zeros = [0.0, 0.0, 0.0]
-    return np.array([row + zeros for row in top] + [zeros + row for row in bottom])
+def jacobians(eta, J_out, J_inv_out) -> bool:
+    """J(eta) = diag(R_zyx, T) (Fossen eq. 2.40, paper eq. (2)) into J_out and
+    J(eta)^-1 = diag(R_zyx^T, T^-1) into J_inv_out, both (6, 6).
+
+    eta : (6,) NED pose, m and rad. Returns False, writing neither, when pitch_is_locked
+    (eta[4]). The one implementation of J; compiled by numba where enabled, so the compiled
+    laws call it inside their kernels.
+    """
+    theta = float(eta[4])
+    if pitch_is_locked(theta):
+        return False
+    c = trig(float(eta[3]), theta, float(eta[5]))
+    J_out[:, :] = 0.0
+    J_inv_out[:, :] = 0.0
+    write_rotation(c, J_out, 0, 0, False)
+    write_rates(c, J_out, 3, 3)
+    write_rotation(c, J_inv_out, 0, 0, True)
+    write_rate_inverse(c, J_inv_out, 3, 3)
+    return True
 
 
-def _pose_trig(eta) -> tuple:
-    """_trig of eta's angles, after the gimbal-lock check on theta."""
-    phi, theta, psi = (float(a) for a in eta[3:6])
-    _check_theta(theta)
-    return _trig(phi, theta, psi)
+_cos = kernel(_cos)
+_sin = kernel(_sin)
+pitch_is_locked = kernel(pitch_is_locked)
+trig = kernel(trig)
+write_rotation = kernel(write_rotation)
+write_rates = kernel(write_rates)
+write_rate_inverse = kernel(write_rate_inverse)
+jacobians = kernel(jacobians)
+
+
+def _check_theta(theta: float) -> None:
+    if pitch_is_locked(theta):
+        raise gimbal_lock_error(theta)
 
 
 def rotation_zyx(phi: float, theta: float, psi: float) -> np.ndarray:
     """R_b^n (3, 3): body (FRD) to earth (NED) rotation, Fossen eq. 2.18."""
-    return np.array(_rotation_rows(_trig(float(phi), float(theta), float(psi))))
+    out = np.empty((3, 3))
+    write_rotation(trig(float(phi), float(theta), float(psi)), out, 0, 0, False)
+    return out
 
 
 def euler_rate_matrix(phi: float, theta: float) -> np.ndarray:
@@ -95,7 +142,9 @@ def euler_rate_matrix(phi: float, theta: float) -> np.ndarray:
     Raises GimbalLockError near theta = +-pi/2.
     """
     _check_theta(float(theta))
-    return np.array(_rate_rows(_trig(float(phi), float(theta), 0.0)))
+    out = np.empty((3, 3))
+    write_rates(trig(float(phi), float(theta), 0.0), out, 0, 0)
+    return out
 
 
 def euler_rate_matrix_inverse(phi: float, theta: float) -> np.ndarray:
@@ -104,28 +153,27 @@ def euler_rate_matrix_inverse(phi: float, theta: float) -> np.ndarray:
     Defined everywhere, but checked like T so that J and J^-1 fail at the same place.
     """
     _check_theta(float(theta))
-    return np.array(_rate_inverse_rows(_trig(float(phi), float(theta), 0.0)))
+    out = np.empty((3, 3))
+    write_rate_inverse(trig(float(phi), float(theta), 0.0), out, 0, 0)
+    return out
+
+
+def J_and_inverse(eta: np.ndarray) -> tuple:
+    """(J(eta), J(eta)^-1) (6, 6) each; raises GimbalLockError near theta = +-pi/2."""
+    J_out, J_inv_out = np.empty((6, 6)), np.empty((6, 6))
+    if not jacobians(np.asarray(eta, dtype=float), J_out, J_inv_out):
+        raise gimbal_lock_error(float(eta[4]))
+    return J_out, J_inv_out
 
 
 def J(eta: np.ndarray) -> np.ndarray:
     """J(eta) (6, 6) = diag(R_zyx, T): eta_dot = J(eta) nu, Fossen eq. 2.40 and paper eq. (2)."""
-    c = _pose_trig(eta)
-    return _block_diagonal(_rotation_rows(c), _rate_rows(c))
+    return J_and_inverse(eta)[0]
 
 
 def J_inv(eta: np.ndarray) -> np.ndarray:
     """J(eta)^-1 (6, 6) = diag(R_zyx^T, T^-1), so that nu = J^-1(eta) eta_dot."""
-    c = _pose_trig(eta)
-    return _block_diagonal([list(col) for col in zip(*_rotation_rows(c))],
-                           _rate_inverse_rows(c))
-
-
-def J_and_inverse(eta: np.ndarray) -> tuple:
-    """(J(eta), J(eta)^-1) (6, 6) each, from one trigonometric evaluation."""
-    c = _pose_trig(eta)
-    R = _rotation_rows(c)
-    return (_block_diagonal(R, _rate_rows(c)),
-            _block_diagonal([list(col) for col in zip(*R)], _rate_inverse_rows(c)))
+    return J_and_inverse(eta)[1]
 
 
 def wrap_angle(angle):
