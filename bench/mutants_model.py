@@ -8,19 +8,19 @@ that it is a consistent wrong model: tests that only compare the copies with eac
 pass, tests against independent oracles (test/test_oracle_*.py) must fail.
 """
 
-KIN = "rov_adaptive_control/kinematics.py"
-STACKED = "rov_adaptive_control/stacked_kinematics.py"
-LAWS = "rov_adaptive_control/compiled_laws.py"
-REGRESSOR = "rov_adaptive_control/regressor.py"
-DYN = "rov_plant_sim/dynamics.py"
-FAST = "rov_plant_sim/fast_dynamics.py"
-KERNEL = "rov_plant_sim/compiled.py"
-PARAMS = "rov_plant_sim/parameters.py"
-PLANT = "rov_plant_sim/plant.py"
-RK4 = "rov_plant_sim/integrators.py"
-BASE = "rov_adaptive_control/reference/base.py"
-TIMING = "rov_adaptive_control/reference/timing.py"
-MISSION = "rov_adaptive_control/reference/paper_mission.py"
+KIN = "rov_adaptive_control/model/kinematics.py"
+STACKED = "rov_adaptive_control/model/stacked_kinematics.py"
+LAWS = "rov_adaptive_control/control/compiled_laws.py"
+REGRESSOR = "rov_adaptive_control/model/regressor.py"
+DYN = "rov_adaptive_control/model/fossen.py"
+FAST = "rov_adaptive_control/sim/fast_dynamics.py"
+KERNEL = "rov_adaptive_control/sim/compiled_plant.py"
+PARAMS = "rov_adaptive_control/model/vehicle.py"
+PLANT = "rov_adaptive_control/sim/plant.py"
+RK4 = "rov_adaptive_control/sim/integrators.py"
+BASE = "rov_adaptive_control/sim/reference/base.py"
+TIMING = "rov_adaptive_control/sim/reference/timing.py"
+MISSION = "rov_adaptive_control/sim/reference/paper_mission.py"
 
 MUTATIONS = [
     # --- kinematics ------------------------------------------------------------------------
@@ -228,8 +228,8 @@ MUTATIONS = [
         (BASE, "self.eta_r[n], self.eta_r_dot[n],", "self.eta_r[n + 1], self.eta_r_dot[n + 1],"),
     ]),
     ("reference_v_r_with_J", "v_r = J eta_r_dot instead of J^-1 eta_r_dot", [
-        (BASE, "from rov_adaptive_control.kinematics import GimbalLockError, J_inv",
-         "from rov_adaptive_control.kinematics import GimbalLockError, J, J_inv"),
+        (BASE, "from rov_adaptive_control.model.kinematics import GimbalLockError, J_inv",
+         "from rov_adaptive_control.model.kinematics import GimbalLockError, J, J_inv"),
         (BASE, "J_inv(eta_r) @ eta_r_dot)", "J(eta_r) @ eta_r_dot)"),
     ]),
     ("smoothstep_coefficient", "smoothstep 10 - 15x + 5x^2 instead of 10 - 15x + 6x^2", [

@@ -1,7 +1,7 @@
 """Fossen's C, D and g_F of the plant against formulas written here (Fossen 2011 eqs. 3.57,
 4.6, 6.43; the case study of Section V as our reading fixes it).
 
-Each term is checked twice: through rov_plant_sim.dynamics' public functions, and through
+Each term is checked twice: through rov_adaptive_control.model.fossen' public functions, and through
 both plant right-hand sides (RigidBody.state_derivative, the matrix form, and
 FastStateDerivative, the scalar form) with every other term of the model set to zero, so
 that a wrong sign in any one copy of the plant fails here.
@@ -11,9 +11,9 @@ import math
 import numpy as np
 import pytest
 
-from rov_plant_sim.dynamics import RigidBody, coriolis, damping, restoring_matrices
-from rov_plant_sim.fast_dynamics import FastStateDerivative
-from rov_plant_sim.parameters import GRAVITY_MPS2, VehicleParams
+from rov_adaptive_control.model.fossen import RigidBody, coriolis, damping, restoring_matrices
+from rov_adaptive_control.sim.fast_dynamics import FastStateDerivative
+from rov_adaptive_control.model.vehicle import GRAVITY_MPS2, VehicleParams
 
 RNG = np.random.default_rng(4242)
 

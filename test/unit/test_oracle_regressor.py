@@ -9,12 +9,12 @@ import math
 import numpy as np
 import pytest
 
-from rov_adaptive_control.regressor import (
+from rov_adaptive_control.model.regressor import (
     CORIOLIS_BLOCKS, LINEAR_DAMPING_BLOCK, MASKS, N_BLOCKS, QUADRATIC_DAMPING_BLOCKS,
     RESTORING_BLOCKS, coriolis_structures, gravity_regressors, phi, phi_gradient,
     regressor_vectors, true_blocks)
-from rov_plant_sim.dynamics import RigidBody
-from rov_plant_sim.parameters import VehicleParams
+from rov_adaptive_control.model.fossen import RigidBody
+from rov_adaptive_control.model.vehicle import VehicleParams
 
 RNG = np.random.default_rng(99)
 G = 9.81

@@ -1,8 +1,8 @@
 """The sampled plant against a right-hand side, an RK4 and the case-study numbers written here.
 
-Paths exercised: rov_plant_sim.dynamics.RigidBody.state_derivative (matrix form),
-rov_plant_sim.fast_dynamics.FastStateDerivative (scalar form, and its integrate with
-use_compiled False and, when numba is available, True), rov_plant_sim.plant.PlantSimulator
+Paths exercised: rov_adaptive_control.model.fossen.RigidBody.state_derivative (matrix form),
+rov_adaptive_control.sim.fast_dynamics.FastStateDerivative (scalar form, and its integrate with
+use_compiled False and, when numba is available, True), rov_adaptive_control.sim.plant.PlantSimulator
 (RK4 substeps, ZOH, mass events, noise). Run with numba on and with ROV_NO_NUMBA=1.
 """
 import math
@@ -10,15 +10,15 @@ import math
 import numpy as np
 import pytest
 
-from rov_plant_sim import compiled
-from rov_plant_sim.dynamics import RigidBody
-from rov_plant_sim.fast_dynamics import FastStateDerivative
-from rov_plant_sim.integrators import rk4_step
-from rov_plant_sim.parameters import (
+from rov_adaptive_control.sim import compiled_plant as compiled
+from rov_adaptive_control.model.fossen import RigidBody
+from rov_adaptive_control.sim.fast_dynamics import FastStateDerivative
+from rov_adaptive_control.sim.integrators import rk4_step
+from rov_adaptive_control.model.vehicle import (
     DEPOSIT_DELTA_M_a, DEPOSIT_DELTA_M_b, PAPER_M_LOWER, PICKUP_DELTA_M_a, PICKUP_DELTA_M_b,
     MassEvent, NoiseParams, PlantParams, VehicleParams, paper_mass_events)
-from rov_plant_sim.plant import PlantSimulator
-from rov_adaptive_control.kinematics import GimbalLockError
+from rov_adaptive_control.sim.plant import PlantSimulator
+from rov_adaptive_control.model.kinematics import GimbalLockError
 
 RNG = np.random.default_rng(777)
 G = 9.81

@@ -5,7 +5,7 @@ discrete Euler model eta_(n+1) = eta_n + h J_n nu_n, on which the prediction mus
 """
 import numpy as np
 
-from rov_adaptive_control.tracking import tracking_errors
+from rov_adaptive_control.control.tracking import tracking_errors
 from test_oracle_common import (H, J_o, M_LOWER, errors_o, euler_plant_step, gains_args,
                                 pose_err_o, random_refs, random_state, reference)
 

@@ -8,14 +8,14 @@ closed-loop run).
 import numpy as np
 import pytest
 
-from rov_adaptive_control.gains import DAAC_BLOCKS, make_gains
-from rov_adaptive_control.laws import DAAC, make_law
+from rov_adaptive_control.control.gains import DAAC_BLOCKS, make_gains
+from rov_adaptive_control.control.laws import DAAC, make_law
 from test_oracle_common import (H, M_LOWER, N_REG, OracleDAAC, J_inv_o, J_o, errors_o,
                                 gains_args, masks_o, moving_reference, phi_o,
                                 random_masked_blocks, random_refs, random_state,
                                 reference, rk4_vehicle_step)
-from rov_plant_sim.dynamics import RigidBody
-from rov_plant_sim.parameters import VehicleParams
+from rov_adaptive_control.model.fossen import RigidBody
+from rov_adaptive_control.model.vehicle import VehicleParams
 
 K_P, K_V = gains_args()
 N_DAAC = N_REG + 1

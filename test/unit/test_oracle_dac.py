@@ -9,11 +9,11 @@ derived on, and from finite differences of that plant's realised next-step error
 import numpy as np
 import pytest
 
-from rov_adaptive_control.gains import DAC_BLOCKS, make_gains
-from rov_adaptive_control.laws import DAC
-from rov_adaptive_control.regressor import MASKS
-from rov_plant_sim.dynamics import RigidBody
-from rov_plant_sim.parameters import VehicleParams
+from rov_adaptive_control.control.gains import DAC_BLOCKS, make_gains
+from rov_adaptive_control.control.laws import DAC
+from rov_adaptive_control.model.regressor import MASKS
+from rov_adaptive_control.model.fossen import RigidBody
+from rov_adaptive_control.model.vehicle import VehicleParams
 from test_oracle_common import (H, M_LOWER, M_LOWER_DIAG, N_REG, OracleDAC, J_inv_o,
                                 coriolis_structures_o, dac_tau_o, errors_o, euler_plant_step,
                                 gains_args, masks_o, moving_reference, phi_o, pose_err_o,

@@ -26,8 +26,8 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from rov_plant_sim.dynamics import RigidBody
-from rov_plant_sim.parameters import PAPER_M_LOWER, VehicleParams
+from rov_adaptive_control.model.fossen import RigidBody
+from rov_adaptive_control.model.vehicle import PAPER_M_LOWER, VehicleParams
 
 H = 0.05
 M_LOWER_DIAG = np.array(PAPER_M_LOWER, dtype=float)

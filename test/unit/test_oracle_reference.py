@@ -12,8 +12,8 @@ import math
 import numpy as np
 import pytest
 
-from rov_adaptive_control.reference import make_path
-from rov_adaptive_control.kinematics import J_inv
+from rov_adaptive_control.sim.reference import make_path
+from rov_adaptive_control.model.kinematics import J_inv
 
 PI = math.pi
 R = 10.0
