@@ -2,7 +2,8 @@
 rclpy's SingleThreadedExecutor serves: subscriptions with and without MessageInfo, timers (a
 cancelled one stays quiet), entities created and destroyed from callbacks, and, handed to the
 base executor, parameter services, guard conditions and coroutine callbacks. A callback's
-exception leaves spin_once."""
+exception leaves spin_once. When the rclpy internals it uses differ from what it expects, it
+warns and falls back to SingleThreadedExecutor (simulated by monkeypatching them)."""
 import threading
 import time
 
@@ -197,5 +198,87 @@ def test_subscription_created_in_a_wake_that_also_serves_the_base_path(ros_conte
         second.publish(Int32(data=2))
         executor.spin_once(timeout_sec=0.05)
     assert late, "the subscription created by a callback was never served"
+    executor.shutdown(timeout_sec=10.0)
+    node.destroy_node()
+
+
+def test_installed_rclpy_has_every_internal_the_lean_path_uses(ros_context):
+    from rov_adaptive_control.ros.executor import LeanExecutor
+
+    executor = LeanExecutor(context=ros_context)
+    assert executor.internals_mismatches == () and executor.lean
+    executor.shutdown(timeout_sec=10.0)
+
+
+class _ImplementationWithoutClearEntities:
+    """rclpy's C extension module as a future rclpy might ship it: WaitSet lost a method the
+    lean path calls; everything else forwards to the real module."""
+
+    def __init__(self, real):
+        self._real = real
+        real_wait_set = real.WaitSet
+        self.WaitSet = type("WaitSet", (), {
+            name: getattr(real_wait_set, name)
+            for name in ("add_subscription", "add_timer", "add_service", "add_client",
+                         "add_guard_condition", "wait", "get_ready_entities")})
+        self.WaitSet.__init__ = real_wait_set.__init__
+
+    def __getattr__(self, name):
+        return getattr(self._real, name)
+
+
+def _without_clear_entities(monkeypatch):
+    import rclpy.impl.implementation_singleton as singleton
+
+    monkeypatch.setattr(singleton, "rclpy_implementation",
+                        _ImplementationWithoutClearEntities(singleton.rclpy_implementation))
+    return "rclpy_implementation.WaitSet.clear_entities: missing"
+
+
+def _number_of_entities_reordered(monkeypatch):
+    import rclpy.waitable
+
+    class NumberOfEntities(rclpy.waitable.NumberOfEntities):
+        __slots__ = ()
+
+        def __init__(self, num_gcs=0, num_subs=0, num_timers=0, num_clients=0,
+                     num_services=0, num_events=0):
+            super().__init__(num_subs, num_gcs, num_timers, num_clients, num_services,
+                             num_events)
+
+    monkeypatch.setattr(rclpy.waitable, "NumberOfEntities", NumberOfEntities)
+    return "NumberOfEntities.__init__: parameters ('num_gcs', 'num_subs'"
+
+
+@pytest.mark.parametrize("change", [_without_clear_entities, _number_of_entities_reordered],
+                         ids=["WaitSet.clear_entities removed", "NumberOfEntities reordered"])
+def test_changed_internals_fall_back_to_single_threaded_executor(ros_context, monkeypatch,
+                                                                 capfd, change):
+    """An rclpy whose internals differ: the executor says so in a warning naming the
+    difference and serves a subscription and a timer through SingleThreadedExecutor."""
+    from rclpy.node import Node
+
+    from rov_adaptive_control.ros.executor import LeanExecutor
+
+    expected = change(monkeypatch)
+    executor = LeanExecutor(context=ros_context)
+    assert not executor.lean
+    assert any(m.startswith(expected) for m in executor.internals_mismatches), \
+        executor.internals_mismatches
+    logged = capfd.readouterr().err
+    assert "lean_executor" in logged and "Falling back" in logged and expected in logged
+
+    node = Node("lean_fallback", context=ros_context)
+    executor.add_node(node)
+    ticks, got = [], []
+    node.create_timer(0.01, lambda: ticks.append(1))
+    node.create_subscription(Int32, "lean_fallback", got.append, 10)
+    pub = node.create_publisher(Int32, "lean_fallback", 10)
+    end = time.monotonic() + DEADLINE_S
+    while (len(got) < 3 or len(ticks) < 3) and time.monotonic() < end:
+        pub.publish(Int32(data=len(got)))
+        executor.spin_once(timeout_sec=0.05)
+    assert len(got) >= 3 and len(ticks) >= 3, (len(got), len(ticks))
+    assert not hasattr(executor, "_wait_set"), "the lean path ran although it was disabled"
     executor.shutdown(timeout_sec=10.0)
     node.destroy_node()
