@@ -16,8 +16,6 @@ wrench) drops show up as gaps and late wrenches, which the controller's rules ha
 /diagnostics (status `fault_relay`) counts received, forwarded, dropped, delayed,
 duplicated and reordered messages.
 """
-import importlib
-
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rclpy.node import Node
@@ -25,19 +23,9 @@ from rclpy.node import Node
 from rov_adaptive_control.ros import conversions as rc
 from rov_adaptive_control.ros.endpoints import publisher, subscription
 from rov_adaptive_control.ros.parameters import STREAM_QOS, declare, run_node
+from rov_adaptive_control.ros.topic_tap import message_class
 
 DIAGNOSTICS_PERIOD_S = 1.0
-
-
-def message_class(type_name: str):
-    """The Python class of 'pkg/msg/Type'; ValueError naming the type otherwise."""
-    parts = type_name.split("/")
-    if len(parts) != 3 or parts[1] != "msg":
-        raise ValueError(f"message_type must be 'pkg/msg/Type', got {type_name!r}")
-    try:
-        return getattr(importlib.import_module(f"{parts[0]}.msg"), parts[2])
-    except (ImportError, AttributeError) as exc:
-        raise ValueError(f"message_type {type_name!r} not found: {exc}") from exc
 
 
 class FaultRelay(Node):

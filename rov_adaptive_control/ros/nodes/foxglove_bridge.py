@@ -14,7 +14,8 @@ from dataclasses import dataclass
 import foxglove
 from rclpy.node import Node
 
-from rov_adaptive_control.io.recording import TopicSelection, TopicTap, validate_tap_settings
+from rov_adaptive_control.io.recording import TopicSelection, validate_tap_settings
+from rov_adaptive_control.ros.topic_tap import TopicTap
 from rov_adaptive_control.ros.parameters import declare, declare_tap_parameters, run_node
 
 # Loopback only: the live view is for this machine; nothing is served to the network.

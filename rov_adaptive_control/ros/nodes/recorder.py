@@ -14,8 +14,8 @@ from dataclasses import dataclass
 
 from rclpy.node import Node
 
-from rov_adaptive_control.io.recording import (McapBag, TopicSelection, TopicTap,
-                                            validate_tap_settings)
+from rov_adaptive_control.io.recording import McapBag, TopicSelection, validate_tap_settings
+from rov_adaptive_control.ros.topic_tap import TopicTap
 from rov_adaptive_control.ros.parameters import declare, declare_tap_parameters, run_node
 
 
