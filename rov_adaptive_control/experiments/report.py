@@ -1,7 +1,7 @@
 """`rov-sim report`: every experiment, its tables and figures, and report.md, from seeds.
 
 The report states, for each of the paper's three claims, what the measurements show,
-whichever way that comes out (../shared/notes/paper-reading.md, 'What to measure').
+whichever way that comes out (the claims of the paper's Section VI, Conclusions).
 """
 import time
 from dataclasses import dataclass

@@ -4,8 +4,8 @@ gamma : Gamma_i = gamma I for gamma in {0, 1, 1e2, 1e3, 1e4} (the paper's is 1).
 tau2_rule : DAC with eq. (32) ("paper") vs always (46) ("vertex"), at the paper's gains (where
     b_bar = 0, so both take (46)) and at half of them.
 m_lower : M_lower = s diag(M_n) for s in {0.5, 0.75, 1} and the paper's (60); K_v = M_lower/h
-    follows it (the note's choice), so this changes K_v too.
-noise_scale : the note's sigmas times {0.5, 1, 2}.
+    follows it (the case study's choice, docs/equations.md §3), so this changes K_v too.
+noise_scale : the measurement-noise sigmas of docs/equations.md §3 times {0.5, 1, 2}.
 initial_offset : eta(0) - eta_r(0) of 0, 1 m and 3 m in x, y, z with 0.3 rad of yaw for 3 m.
 baselines : PID and computed torque next to DAC and DAAC at h in {0.05, 0.2, 0.5} s.
 """

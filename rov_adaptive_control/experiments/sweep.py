@@ -1,7 +1,7 @@
 """The sweep over h and gain choices (issue #7, claims 2 and 3).
 
 Gain choices, at each h (all with DAC's (42)-(43) check bypassed, and recorded per row):
-  scaled : K_p = I/h, K_v = M_lower/h (the note's choice);
+  scaled : K_p = I/h, K_v = M_lower/h (the case study's gains, docs/equations.md §3);
   fixed  : the h = 0.05 s values K_p = 20 I 1/s, K_v = M_lower/0.05 held at every h;
   grid   : K_p = a I/h, K_v = b M_lower/h for a in kp_multiples, b in kv_multiples.
 (42)-(43) read 2/h I > K_p and (2/h) M_lower > K_v, i.e. a < 2 and b < 2 on the grid.

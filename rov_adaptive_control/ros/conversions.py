@@ -1,9 +1,9 @@
 """Every conversion between ROS messages and the core's numpy arrays, in one place.
 
-Frames (the note, 'Conventions'): poses in the earth frame `world_ned` (NED, z down), body
-velocities and wrenches in `base_link_frd` (FRD). The attitude travels as the unit quaternion
-of R_zyx(phi, theta, psi) and comes back as zyx Euler angles; psi therefore comes back wrapped
-to (-pi, pi] -- every consumer in the core (pose_error, J) is invariant to that.
+Frames (docs/equations.md §1, Conventions): poses in the earth frame `world_ned` (NED, z
+down), body velocities and wrenches in `base_link_frd` (FRD). The attitude travels as the unit
+quaternion of R_zyx(phi, theta, psi) and comes back as zyx Euler angles; psi therefore comes
+back wrapped to (-pi, pi] -- every consumer in the core (pose_error, J) is invariant to that.
 
 Time: every stamp in this system is mission time t_n = n h (s since the start of the run,
 i.e. the simulated /clock). A stamp is mapped back to its sample index n with

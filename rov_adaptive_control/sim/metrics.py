@@ -1,4 +1,5 @@
-"""Path-tracking metrics of a run (the note, 'Metrics'), on true states sampled at t_n."""
+"""Path-tracking metrics of a run (docs/equations.md §3, Simulation and metrics), on true
+states sampled at t_n."""
 import numpy as np
 
 # A run is bounded while every value is finite and every error norm stays below this.

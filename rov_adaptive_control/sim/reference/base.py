@@ -60,7 +60,7 @@ class ReferencePath(abc.ABC):
     def sample(self, t_s: float) -> ReferenceSample:
         """The reference at t_s (s), with v_r = J(eta_r)^-1 eta_r_dot.
 
-        See ../shared/notes/paper-reading.md, 'Errors and references'. Raises
+        See docs/equations.md §3, The paper mission (reference rates). Raises
         kinematics.GimbalLockError if theta_r is near +-pi/2 (no path here does that).
         """
         eta_r, eta_r_dot = self._pose_and_rate(float(t_s))

@@ -1,7 +1,7 @@
 """A helix: constant-radius right-hand circle with constant descent per turn.
 
 Earth frame NED (z down), m and rad. The speed law is the paper mission's s(t)
-(../shared/notes/paper-reading.md, 'The "paper mission" scenario'), so it starts at rest.
+(docs/equations.md §3, The paper mission), so it starts at rest.
 """
 import math
 from dataclasses import dataclass

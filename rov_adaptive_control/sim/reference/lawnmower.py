@@ -1,7 +1,7 @@
 """A waypoint survey: straight legs with rest-to-rest timing, turning in place between them.
 
 Earth frame NED (z down), m and rad. Legs and turns are timed with the quintic smoothstep
-S of ../shared/notes/paper-reading.md, 'The "paper mission" scenario' (the dives' S).
+S of docs/equations.md §3, The paper mission (the dives' S).
 """
 import bisect
 import math

@@ -1,6 +1,6 @@
 """The "paper mission": a diving rounded rectangle, lap after lap.
 
-Exactly the path of ../shared/notes/paper-reading.md, 'The "paper mission" scenario'.
+Exactly the path of docs/equations.md §3, The paper mission.
 Earth frame NED (z down), m and rad.
 """
 import bisect
@@ -88,7 +88,8 @@ class PaperMission(RampedPath):
         return tuple(self._starts)
 
     def _dive_starts_m(self) -> tuple:
-        """sigma_d of the note: lap distance where the dives of sides 1 and 3 begin, m."""
+        """sigma_d of docs/equations.md §3: lap distance where the dives of sides 1 and 3 begin,
+        m."""
         return tuple(self._starts[i] + self.params.dive_offset_m for i in (0, 4))
 
     def mass_event_distances_m(self) -> tuple:

@@ -11,8 +11,9 @@ from rov_adaptive_control.sim.reference.timing import (
 
 class RampedPath(ReferencePath):
     """eta_r(t) = pose(s(t)) with s(t) of timing.ramp_distance: at rest at t = 0, speed U_mps
-    after T_r_s (the note's speed law). Subclasses give the geometry, _pose_at(s) and its
-    array form _poses_at, and polyline_length_m; their params carry U_mps and T_r_s."""
+    after T_r_s (the speed law of docs/equations.md §3). Subclasses give the geometry,
+    _pose_at(s) and its array form _poses_at, and polyline_length_m; their params carry U_mps
+    and T_r_s."""
 
     @abc.abstractmethod
     def _pose_at(self, s_m: float) -> tuple:

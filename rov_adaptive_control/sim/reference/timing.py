@@ -1,7 +1,7 @@
 """Timing laws of the reference paths.
 
 The along-path distance s(t) and the quintic smoothstep S(x) are the ones of
-../shared/notes/paper-reading.md, 'The "paper mission" scenario'. Times in s, distances in m.
+docs/equations.md §3, The paper mission. Times in s, distances in m.
 Each law has a scalar form and an array form (..._many) that gives the same numbers.
 """
 import numpy as np
