@@ -2,9 +2,10 @@
 
 For DAC and DAAC (the paper's gains), each option of rov_adaptive_control.control.robust
 (none, projection, sigma, dead zone, the best combination) and noise at 0.5x, 1x and 2x the
-note's sigmas: N seeds each, through the process pool of experiments.runner. Writes
-OUT/robust_montecarlo.json (rows and the table) and OUT/robust_montecarlo.md. Results are
-written after every option, so a long run that is stopped keeps what it finished.
+measurement-noise sigmas of docs/equations.md §3: N seeds each, through the process pool of
+experiments.runner. Writes OUT/robust_montecarlo.json (rows and the table) and
+OUT/robust_montecarlo.md. Results are written after every option, so a long run that is
+stopped keeps what it finished.
 
     nice -n 19 python bench/robust_montecarlo.py --seeds 100 --out out/robust_mc
 """

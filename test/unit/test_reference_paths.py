@@ -92,7 +92,8 @@ def test_sample_arrays_are_read_only():
 def test_polyline_rows_are_poses_on_the_path(path):
     rows = path.polyline(1.0)
     assert rows.ndim == 2 and rows.shape[1] == 6 and len(rows) > 50
-    # Steps are planar arc length (s of the note) or, on survey legs, 3-D: chords <= ds_m.
+    # Steps are planar arc length (s of docs/equations.md §3) or, on survey legs, 3-D:
+    # chords <= ds_m.
     np.testing.assert_array_less(np.linalg.norm(np.diff(rows[:, :2], axis=0), axis=1),
                                  1.0 + 1e-9)
     np.testing.assert_allclose(rows[0], path.sample(0.0).eta_r, atol=1e-12)
