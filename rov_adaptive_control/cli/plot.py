@@ -7,7 +7,7 @@ wrench and the controller's |U_i|; eta~ = eta - eta_r (angles wrapped, eq. (19))
 as `rov-sim run` writes them; the mass-change times are those the plant reports in its
 diagnostics (mass_events_applied).
 
-Registered by sim_cli.build_parser through add_plot_command(commands).
+Registered by cli/sim.py's build_parser through add_plot_command(commands).
 """
 from pathlib import Path
 

@@ -1,6 +1,6 @@
 """The experiments' `rov-sim` subcommands: sweep, montecarlo, report.
 
-Registered by sim_cli.build_parser through add_experiment_commands(commands).
+Registered by cli/sim.py's build_parser through add_experiment_commands(commands).
 """
 import time
 from dataclasses import replace

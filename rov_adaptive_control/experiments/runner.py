@@ -1,7 +1,7 @@
 """Run many closed-loop simulations, serially, in a process pool or on a Dask cluster, with
 identical results.
 
-A RunSpec is a scenario, a controller configuration (simulation.ControllerConfig or
+A RunSpec is a scenario, a controller configuration (control.config.ControllerConfig or
 baselines.BaselineConfig: anything with build(h_s) -> law) and labels copied into its row.
 Every run is seeded by its scenario, so the rows depend only on the specs, never on the
 number of workers, on where they run or on the order in which they finish.
