@@ -19,7 +19,7 @@ FORBIDDEN = {
     "relative path to the shared folder": re.compile(re.escape("../" + SHARED)),
     "absolute path to the shared folder": re.compile(re.escape("/work/" + SHARED)),
     "the reading notes' file name": re.compile(re.escape("paper" + "-reading")),
-    "a citation of the note": re.compile(r"\bthe\s+" + "note" + r"\b", re.IGNORECASE),
+    "a citation of a note as the source": re.compile(r"\bthe\s+" + "note" + r"\b", re.IGNORECASE),
 }
 
 
@@ -63,4 +63,4 @@ def test_each_forbidden_spelling_is_caught():
             "paper" + "-reading.md\nas The\nnote's sigmas say\nbut notes and denote pass\n")
     assert [(n, what) for n, what, _ in offending_lines(text)] == [
         (1, "relative path to the shared folder"), (2, "absolute path to the shared folder"),
-        (3, "the reading notes' file name"), (4, "a citation of the note")]
+        (3, "the reading notes' file name"), (4, "a citation of a note as the source")]
