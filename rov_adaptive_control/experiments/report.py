@@ -1,24 +1,41 @@
 """`rov-sim report`: every experiment, its tables and figures, and report.md, from seeds.
 
-The report states, for each of the paper's three claims, what the measurements show,
-whichever way that comes out (the claims of the paper's Section VI, Conclusions).
+report.md measures the paper's three claims (1: DAC has smaller path errors than DAAC; 2: DAAC
+goes unstable for other choices of K_p and K_v; 3: DAC stays stable at h of about 0.5 s where
+DAAC does not) and states what the runs show, whichever way that comes out. Each claim is a
+few compact tables (a K_p x K_v grid per h and noise setting, counts of unbounded runs, the h
+sweep, the Monte Carlo medians) beside its figures; every number in report.md comes from the
+runs of the same call.
 """
 import time
 from dataclasses import dataclass
 from pathlib import Path
 
 from rov_adaptive_control.control.baselines import BaselineConfig
-from rov_adaptive_control.experiments import figures, montecarlo, studies, sweep
-from rov_adaptive_control.experiments.runner import run_all
-from rov_adaptive_control.experiments.tables import markdown_table, write_csv
-from rov_adaptive_control.io.plots import path_error_figures, run_arrays
-from rov_adaptive_control.sim.scenario import Scenario
 from rov_adaptive_control.control.config import ControllerConfig
+from rov_adaptive_control.experiments import figures, montecarlo, studies, sweep
+from rov_adaptive_control.experiments.runner import default_workers, run_all
+from rov_adaptive_control.experiments.tables import (BROKEN_MARK, markdown_table,
+                                                     paired_outcomes, stability_cell,
+                                                     stability_grid, unbounded_counts,
+                                                     write_csv)
+from rov_adaptive_control.io.plots import path_error_figures, run_arrays
 from rov_adaptive_control.sim.closed_loop import simulate
+from rov_adaptive_control.sim.scenario import Scenario
 
 SUMMARY_COLUMNS = ("runs", "bounded_fraction", "rms_pos_m", "max_pos_m", "rms_att_rad",
                    "ss_rms_pos_m", "first_divergence_s", "satisfies_42_43")
 MISSION_H_S = 0.05
+CLAIM3_H_S = 0.5  # the paper's "h of about 0.5 s"; claim 3 is read at the nearest swept h
+DESIGNS = sweep.ADAPTIVE_DESIGNS  # (DAC, DAAC): the designs the claims compare
+STUDY_DESCRIPTIONS = {
+    "gamma": "Gamma_i = gamma I (the paper's Gamma is I)",
+    "m_lower": "M_lower = s diag(M_n) or the paper's (60); K_v = M_lower/h follows it",
+    "noise_scale": "the measurement-noise standard deviations times s",
+    "initial_offset": "eta(0) - eta_r(0)",
+    "tau2_rule": "DAC's tau2 by eq. (32) ('paper') or always by (46) ('vertex')",
+    "baselines": "PID and computed torque (CT) beside DAC and DAAC",
+}
 
 
 @dataclass(frozen=True)
@@ -41,10 +58,25 @@ QUICK_PLAN = ReportPlan(grid=sweep.QUICK_GRID, study_plan=studies.QUICK_PLAN,
                         montecarlo_seeds=(0, 1), mission_duration_s=8.0)
 
 
+@dataclass(frozen=True)
+class SweepResults:
+    """The rows (one per run) and per-cell summaries of the h sweep and of the gain grid."""
+    h_rows: list
+    grid_rows: list
+    h_summary: list
+    grid_summary: list
+
+
 def _fmt(value, unit="") -> str:
     if value is None or value != value:
         return "n/a"
-    return f"{value:.3g}{unit}"
+    return f"{value:.4g}{unit}"
+
+
+def _values(values, sep: str = ", ") -> str:
+    """Distinct values, in first-seen order, joined by sep."""
+    return sep.join(f"{v:g}" if isinstance(v, float) else str(v)
+                    for v in dict.fromkeys(values))
 
 
 def _cell(summary, **match):
@@ -54,129 +86,185 @@ def _cell(summary, **match):
     return None
 
 
-def claim1_text(dist: dict, h_summary: list) -> str:
-    dac, daac = dist["DAC"], dist["DAAC"]
-    lines = ["## Claim 1: DAC has smaller path errors than DAAC", ""]
-    lines.append(f"Monte Carlo at h = {MISSION_H_S:g} s, noise on, {dac['runs']} seeds "
-                 f"(`montecarlo.md`, ![distributions](montecarlo_rms_pos.png)):")
-    evidence = []  # (agrees with the paper, why), one per comparison
+def _noises(summary) -> list:
+    return list(dict.fromkeys(s["noise"] for s in summary))
+
+
+def _condition_title(h_s, noise) -> str:
+    return f"h = {h_s:g} s, noise {noise}"
+
+
+def claim1(dist: dict, h_summary: list) -> tuple:
+    """Claim 1 as (markdown, one-line result): DAC's and DAAC's Monte Carlo medians and
+    bounded fractions, and their RMS position errors in the h sweep at MISSION_H_S."""
+    comparisons = []  # (what, DAC value, DAAC value, the better one is "lower" | "higher")
     for key in ("rms_pos_m", "max_pos_m", "rms_att_rad"):
-        a, b = dac[key], daac[key]
-        if a is None or b is None:
-            lines.append(f"- {key}: not comparable (a design has no bounded run).")
-            continue
-        evidence.append((a["p50"] < b["p50"], f"noise on, median {key}: DAC {_fmt(a['p50'])}, "
-                                              f"DAAC {_fmt(b['p50'])}"))
-        lines.append(f"- {key} p50 / p95: DAC {_fmt(a['p50'])} / {_fmt(a['p95'])}, "
-                     f"DAAC {_fmt(b['p50'])} / {_fmt(b['p95'])}.")
-    lines.append(f"- bounded fraction: DAC {dac['bounded_fraction']:.2f}, "
-                 f"DAAC {daac['bounded_fraction']:.2f}.")
-    if dac["bounded_fraction"] != daac["bounded_fraction"]:
-        evidence.append((dac["bounded_fraction"] > daac["bounded_fraction"],
-                         f"noise on, bounded fraction: DAC {dac['bounded_fraction']:.2f}, "
-                         f"DAAC {daac['bounded_fraction']:.2f}"))
-    for noise in ("off", "on"):
-        cells = [(_cell(h_summary, choice="scaled", design=d, noise=noise, h_s=MISSION_H_S))
-                 for d in ("DAC", "DAAC")]
-        if all(cells):
-            lines.append(f"- h sweep, scaled gains, noise {noise}: RMS position DAC "
-                         f"{_fmt(cells[0]['rms_pos_m'], ' m')}, DAAC "
-                         f"{_fmt(cells[1]['rms_pos_m'], ' m')}.")
-            a, b = cells[0]["rms_pos_m"], cells[1]["rms_pos_m"]
-            if noise == "off" and a is not None and b is not None and a == a and b == b:
-                evidence.append((a < b, f"noise off, RMS position: DAC {_fmt(a, ' m')}, "
-                                        f"DAAC {_fmt(b, ' m')}"))
-    agreeing = [why for agrees, why in evidence if agrees]
-    disagreeing = [why for agrees, why in evidence if not agrees]
-    if agreeing and not disagreeing:
-        verdict = "**agree** with the paper"
-    elif disagreeing and not agreeing:
-        verdict = "**do not agree** with the paper"
-    else:
-        verdict = "**partly agree** with the paper"
-    lines += ["", f"Our measurements {verdict}."]
-    if agreeing:
-        lines.append("In favour of DAC: " + "; ".join(agreeing) + ".")
-    if disagreeing:
-        lines.append("In favour of DAAC (or equal): " + "; ".join(disagreeing) + ".")
-    return "\n".join(lines) + "\n"
+        a, b = dist["DAC"][key], dist["DAAC"][key]
+        comparisons.append((f"Monte Carlo, median {key}", a and a["p50"], b and b["p50"],
+                            "lower"))
+    comparisons.append(("Monte Carlo, bounded fraction", dist["DAC"]["bounded_fraction"],
+                        dist["DAAC"]["bounded_fraction"], "higher"))
+    for noise in _noises(h_summary):
+        a, b = (_cell(h_summary, choice="scaled", design=d, noise=noise, h_s=MISSION_H_S)
+                for d in DESIGNS)
+        if a is not None and b is not None:
+            comparisons.append((f"h sweep, scaled gains, {_condition_title(MISSION_H_S, noise)}"
+                                f", mean rms_pos_m", a["rms_pos_m"], b["rms_pos_m"], "lower"))
+    rows = []
+    for what, a, b, better in comparisons:
+        if _fmt(a) == "n/a" or _fmt(b) == "n/a":
+            ahead = "not comparable (no bounded run)"
+        elif a == b:
+            ahead = "equal"
+        else:
+            ahead = "DAC" if (a < b) == (better == "lower") else "DAAC"
+        rows.append({"comparison": what, "DAC": _fmt(a), "DAAC": _fmt(b),
+                     "smaller error or more bounded": ahead})
+    tally = {k: sum(r["smaller error or more bounded"] == k for r in rows)
+             for k in ("DAC", "DAAC", "equal")}
+    result = (f"DAC ahead in {tally['DAC']} of {len(rows)} comparisons, DAAC in "
+              f"{tally['DAAC']}, equal in {tally['equal']}, "
+              f"{len(rows) - sum(tally.values())} not comparable")
+    runs = dist["DAC"]["runs"]
+    text = [
+        "## Claim 1: DAC has smaller path errors than DAAC", "",
+        f"Monte Carlo: h = {MISSION_H_S:g} s, noise on, {runs} seeds per design "
+        f"(distributions in `montecarlo.md` and below); h sweep: mean over the bounded runs "
+        f"of the cell (`sweep_h.md`). Medians and means are over bounded runs only.", "",
+        markdown_table(rows),
+        f"Result: {result}.", "",
+        "![distributions](montecarlo_rms_pos.png)", ""]
+    return "\n".join(text), result
 
 
-def claim2_text(grid_summary: list, grid) -> str:
-    lines = ["## Claim 2: DAAC goes unstable for other choices of K_p and K_v", ""]
-    for h in grid.grid_h_values:
+def claim2(sweep_results: SweepResults, grid: sweep.SweepGrid) -> tuple:
+    """Claim 2 as (markdown, one-line result): counts of unbounded runs inside and outside
+    (42)-(43), DAC and DAAC paired run by run, and a K_p x K_v stability grid per condition."""
+    keys = ("h_s", "noise")
+    counts = unbounded_counts(sweep_results.grid_rows, DESIGNS, keys)
+    count_rows = []
+    for c in counts:
+        row = {"h_s": c["h_s"], "noise": c["noise"],
+               "gain pairs (hold / broken)": f"{c['pairs_hold']} / {c['pairs_broken']}"}
+        for region in ("hold", "broken"):
+            for d in DESIGNS:
+                row[f"{d} unbounded, (42)-(43) {region}"] = (
+                    f"{c[f'unbounded_{d}_{region}']} of {c[f'runs_{d}_{region}']}")
+        count_rows.append(row)
+    paired = paired_outcomes(sweep_results.grid_rows, DESIGNS, keys,
+                             ("kp_mult", "kv_mult", "seed"))
+    pair_columns = ("h_s", "noise", "conditions_42_43", "runs", "both_bounded",
+                    "only_DAC_unbounded", "only_DAAC_unbounded", "both_unbounded")
+    pair_headers = ("h_s", "noise", "(42)-(43)", "runs", "both bounded", "only DAC unbounded",
+                    "only DAAC unbounded", "both unbounded")
+    totals = {region: {k: sum(p[k] for p in paired if p["conditions_42_43"] == region)
+                       for k in pair_columns[3:]} for region in ("hold", "broken")}
+    result = "; ".join(
+        f"(42)-(43) {region}: of {t['runs']} paired runs, DAAC alone is unbounded in "
+        f"{t['only_DAAC_unbounded']}, DAC alone in {t['only_DAC_unbounded']}, both in "
+        f"{t['both_unbounded']}" for region, t in totals.items() if t["runs"])
+    text = [
+        "## Claim 2: DAAC goes unstable for other choices of K_p and K_v", "",
+        f"Gain grid K_p = a I/h, K_v = b M_lower/h, a in {_values(grid.kp_multiples)}, "
+        f"b in {_values(grid.kv_multiples)}; (42)-(43) hold for a < 2 and b < 2 and are "
+        f"not enforced. Unbounded runs per design (`sweep_grid.md`, `sweep_runs.csv`):", "",
+        markdown_table(count_rows),
+        "The same runs paired: DAC and DAAC with the same gains, h, noise and seed.", "",
+        markdown_table(paired, pair_columns, pair_headers),
+        f"Result: {result}.", "",
+        f"Each cell below is DAC / DAAC: `ok` when every run is bounded, else the time of "
+        f"the first divergence, with (k of n) when only k of the n runs diverge; "
+        f"{BROKEN_MARK}: the gains break (42)-(43).", ""]
+    for h_s in grid.grid_h_values:
         for noise in ("on" if n else "off" for n in grid.noise):
-            cells = [s for s in grid_summary if s["h_s"] == h and s["noise"] == noise]
-            inside = [s for s in cells if s["satisfies_42_43"]]
-            n_in = len(inside) // 2
-            unstable = {d: [s for s in inside if s["design"] == d and s["bounded_fraction"] < 1]
-                        for d in ("DAC", "DAAC")}
-            outside = {d: [s for s in cells if s["design"] == d and not s["satisfies_42_43"]
-                           and s["bounded_fraction"] < 1] for d in ("DAC", "DAAC")}
-            n_out = (len(cells) - len(inside)) // 2
-            tag = f"h{h:g}_noise_{noise}"
-            lines.append(f"- h = {h:g} s, noise {noise} (![map](stability_{tag}.png)): of "
-                         f"{n_in} gain pairs inside (42)-(43), DAC is unbounded in "
-                         f"{len(unstable['DAC'])}, DAAC in {len(unstable['DAAC'])}; of {n_out} "
-                         f"outside, DAC in {len(outside['DAC'])}, DAAC in "
-                         f"{len(outside['DAAC'])}.")
-            for s in unstable["DAAC"]:
-                lines.append(f"  - DAAC unbounded at K_p = {s['kp_mult']:g}/h, K_v = "
-                             f"{s['kv_mult']:g} M_lower/h (bounded fraction "
-                             f"{s['bounded_fraction']:.2f}, first divergence "
-                             f"{_fmt(s['first_divergence_s'], ' s')}).")
-    lines += ["", "Where DAAC is unbounded for gains that keep DAC bounded, the claim holds; "
-              "the counts above say for how many of our gain pairs that happens."]
-    return "\n".join(lines) + "\n"
+            text += [f"### {_condition_title(h_s, noise)}", "",
+                     stability_grid(sweep_results.grid_summary, DESIGNS, grid.kp_multiples,
+                                    grid.kv_multiples, h_s=h_s, noise=noise),
+                     f"![stability map](stability_h{h_s:g}_noise_{noise}.png)", ""]
+    return "\n".join(text), result
 
 
-def claim3_text(h_summary: list, grid) -> str:
-    h_max = max(grid.h_values)
-    lines = ["## Claim 3: DAC stays stable at h of about 0.5 s where DAAC does not", "",
-             f"h sweep (`sweep_h.md`, ![h sweep](h_sweep.png)), at h = {h_max:g} s:"]
+def _h_cell(summary) -> str:
+    text = stability_cell(summary)
+    return f"ok, {_fmt(summary['rms_pos_m'], ' m')}" if text == "ok" else text
+
+
+def claim3(h_summary: list, grid: sweep.SweepGrid) -> tuple:
+    """Claim 3 as (markdown, one-line result): the stability of both designs at every h of
+    the sweep, with the scaled and the fixed gains, read at the h nearest CLAIM3_H_S."""
+    h_claim = min(grid.h_values, key=lambda h: abs(h - CLAIM3_H_S))
+    noises = _noises(h_summary)
+    rows = []
     for choice in ("scaled", "fixed"):
-        for noise in ("off", "on"):
-            cells = {d: _cell(h_summary, choice=choice, design=d, noise=noise, h_s=h_max)
-                     for d in ("DAC", "DAAC")}
-            if not all(cells.values()):
-                continue
-            parts = [f"{d} bounded fraction {c['bounded_fraction']:.2f}, first divergence "
-                     f"{_fmt(c['first_divergence_s'], ' s')}, (42)-(43) "
-                     f"{'hold' if c['satisfies_42_43'] else 'broken'}"
-                     for d, c in cells.items()]
-            lines.append(f"- {choice} gains, noise {noise}: " + "; ".join(parts) + ".")
-    for design in ("DAC", "DAAC"):
-        for noise in ("off", "on"):
-            cells = [s for s in h_summary if s["choice"] == "scaled" and s["design"] == design
-                     and s["noise"] == noise]
-            ok = sorted(s["h_s"] for s in cells if s["bounded_fraction"] == 1.0)
-            failing = sorted(s["h_s"] for s in cells if s["bounded_fraction"] < 1.0)
-            lines.append(f"- {design}, scaled gains, noise {noise}: bounded in every run for h "
-                         f"in {ok} s; unbounded in some run for h in {failing} s.")
-    dac = [_cell(h_summary, choice="scaled", design="DAC", noise=n, h_s=h_max) for n in ("off", "on")]
-    daac = [_cell(h_summary, choice="scaled", design="DAAC", noise=n, h_s=h_max) for n in ("off", "on")]
-    dac_ok = all(c is None or c["bounded_fraction"] == 1.0 for c in dac)
-    daac_ok = all(c is None or c["bounded_fraction"] == 1.0 for c in daac)
-    verdict = ("**agree**: DAC is bounded and DAAC is not" if dac_ok and not daac_ok else
-               "**do not agree**: " + ("both stay bounded" if dac_ok else
-                                       "DAC is not bounded in every run either"
-                                       if not daac_ok else "DAC fails, DAAC does not"))
-    lines += ["", f"At h = {h_max:g} s with the scaled gains our measurements {verdict}."]
-    return "\n".join(lines) + "\n"
+        for h_s in grid.h_values:
+            cells = {(d, n): _cell(h_summary, choice=choice, design=d, noise=n, h_s=h_s)
+                     for n in noises for d in DESIGNS}
+            flags = {c["satisfies_42_43"] for c in cells.values() if c is not None}
+            row = {"gains": choice, "h_s": h_s,
+                   "(42)-(43)": "/".join("hold" if f else "broken" for f in sorted(flags))}
+            row.update({f"{d}, noise {n}": _h_cell(c) if c else "-"
+                        for (d, n), c in cells.items()})
+            rows.append(row)
+    bounded = {}
+    for d in DESIGNS:
+        cells = [c for c in (_cell(h_summary, choice="scaled", design=d, noise=n, h_s=h_claim)
+                             for n in noises) if c is not None]
+        bounded[d] = (sum(c["bounded_runs"] for c in cells), sum(c["runs"] for c in cells))
+    (dac_ok, dac_n), (daac_ok, daac_n) = bounded["DAC"], bounded["DAAC"]
+    outcome = ("holds" if dac_ok == dac_n and daac_ok < daac_n else "does not hold")
+    result = (f"at h = {h_claim:g} s with the scaled gains DAC is bounded in {dac_ok} of "
+              f"{dac_n} runs, DAAC in {daac_ok} of {daac_n}: the claim {outcome} here")
+    text = [
+        "## Claim 3: DAC stays stable at h of about 0.5 s where DAAC does not", "",
+        f"h sweep (`sweep_h.md`): scaled gains K_p = I/h, K_v = M_lower/h; fixed gains "
+        f"K_p = {1.0 / sweep.FIXED_GAINS_H_S:g} I, K_v = M_lower/{sweep.FIXED_GAINS_H_S:g} "
+        f"at every h. A cell is `ok` and the mean RMS position error when every run is "
+        f"bounded, else the first divergence, with (k of n) when only k of n runs diverge.",
+        "", markdown_table(rows),
+        f"Result: {result}.", "",
+        "![h sweep](h_sweep.png)", ""]
+    return "\n".join(text), result
 
 
-def _mission_figures(out_dir: Path, plan: ReportPlan) -> list:
+def _describe(name: str, rows: list, design_key: str = "design") -> dict:
+    """One row of the setup table: what the rows of one experiment ran."""
+    return {"experiment": name, "runs": len(rows),
+            "designs": _values(r[design_key] for r in rows),
+            "h_s": _values(sorted(r["h_s"] for r in rows)),
+            "noise": _values(r["noise"] for r in rows),
+            "seeds": _values(sorted(r["seed"] for r in rows)),
+            "duration_s": _values(r["duration_s"] for r in rows)}
+
+
+def studies_overview(study_rows: list) -> str:
+    """A markdown table of the studies: what each changes, its values, designs and runs."""
+    rows = []
+    for name in dict.fromkeys(r["study"] for r in study_rows):
+        members = [r for r in study_rows if r["study"] == name]
+        rows.append({"study": name, "what changes": STUDY_DESCRIPTIONS.get(name, "-"),
+                     "values": _values((r["value"] for r in members), "; "),
+                     "designs": _values(r["design"] for r in members),
+                     "h_s": _values(sorted(r["h_s"] for r in members)),
+                     "seeds": _values(sorted(r["seed"] for r in members)),
+                     "runs": len(members)})
+    return markdown_table(rows)
+
+
+def _mission_runs(out_dir: Path, plan: ReportPlan) -> list:
+    """The paper mission with both designs: its figures in out_dir, and one metrics row per
+    design."""
     scenario = Scenario(duration_s=plan.mission_duration_s, h_s=MISSION_H_S, noise=True)
     results = {d: simulate(scenario, ControllerConfig(design=d).build(MISSION_H_S))
-               for d in ("DAC", "DAAC")}
-    return path_error_figures(out_dir, {d: run_arrays(r) for d, r in results.items()},
-                              results["DAC"].mass_event_times_s, prefix="mission_")
+               for d in DESIGNS}
+    path_error_figures(out_dir, {d: run_arrays(r) for d, r in results.items()},
+                       results["DAC"].mass_event_times_s, prefix="mission_")
+    return [{"design": d, "h_s": scenario.h_s, "noise": "on", "seed": scenario.seed,
+             "duration_s": scenario.duration_s, **r.metrics} for d, r in results.items()]
 
 
-def write_sweep(out_dir: Path, grid: sweep.SweepGrid, workers: int = None) -> tuple:
+def write_sweep(out_dir: Path, grid: sweep.SweepGrid, workers: int = None) -> SweepResults:
     """Run the h sweep and the K_p x K_v grid; write sweep_runs.csv, sweep_h.{csv,md},
-    sweep_grid.{csv,md}, h_sweep.png and stability_h<h>_noise_<on|off>.png in out_dir.
-    Returns (h_summary, grid_summary)."""
+    sweep_grid.{csv,md}, h_sweep.png and stability_h<h>_noise_<on|off>.png in out_dir."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     h_rows = run_all(sweep.h_sweep_specs(grid), workers)
@@ -195,7 +283,7 @@ def write_sweep(out_dir: Path, grid: sweep.SweepGrid, workers: int = None) -> tu
             figures.stability_maps(out_dir / f"stability_h{h:g}_noise_{noise}.png",
                                    grid_summary, h, noise, grid.kp_multiples,
                                    grid.kv_multiples)
-    return h_summary, grid_summary
+    return SweepResults(h_rows, grid_rows, h_summary, grid_summary)
 
 
 def build_report(out_dir: Path, plan: ReportPlan = ReportPlan(), workers: int = None) -> Path:
@@ -207,7 +295,7 @@ def build_report(out_dir: Path, plan: ReportPlan = ReportPlan(), workers: int = 
     timings = {}
 
     t = time.perf_counter()
-    h_summary, grid_summary = write_sweep(out_dir, plan.grid, workers)
+    swept = write_sweep(out_dir, plan.grid, workers)
     timings["sweep"] = time.perf_counter() - t
 
     t = time.perf_counter()
@@ -221,44 +309,63 @@ def build_report(out_dir: Path, plan: ReportPlan = ReportPlan(), workers: int = 
     timings["montecarlo"] = time.perf_counter() - t
 
     t = time.perf_counter()
-    study_summary = studies.summarize_studies(run_all(studies.study_specs(plan.study_plan), workers))
+    study_rows = run_all(studies.study_specs(plan.study_plan), workers)
+    study_summary = studies.summarize_studies(study_rows)
     write_csv(out_dir / "studies.csv", study_summary)
-    study_names = list(dict.fromkeys(s["study"] for s in study_summary))
     study_md = []
-    for name in study_names:
+    for name in dict.fromkeys(s["study"] for s in study_summary):
         figures.study_figure(out_dir / f"study_{name}.png", study_summary, name)
         rows = [s for s in study_summary if s["study"] == name]
-        study_md.append(f"### {name}\n\n![{name}](study_{name}.png)\n\n" + markdown_table(
+        study_md += [f"### {name}", "", markdown_table(
             rows, ("value", "design", "runs", "bounded_fraction", "rms_pos_m", "max_pos_m",
-                   "rms_att_rad", "U_norm_final", "first_divergence_s")))
+                   "rms_att_rad", "U_norm_final", "first_divergence_s")),
+            f"![{name}](study_{name}.png)", ""]
     timings["studies"] = time.perf_counter() - t
 
     t = time.perf_counter()
-    _mission_figures(out_dir, plan)
+    mission_rows = _mission_runs(out_dir, plan)
     timings["mission"] = time.perf_counter() - t
     total = time.perf_counter() - started
 
-    g = plan.grid
+    claims = [claim1(dist, swept.h_summary), claim2(swept, plan.grid),
+              claim3(swept.h_summary, plan.grid)]
+    setup = [_describe("h sweep", swept.h_rows), _describe("K_p x K_v grid", swept.grid_rows),
+             _describe("Monte Carlo", mc_rows, "label"), _describe("studies", study_rows),
+             _describe("paper mission", mission_rows)]
+    workers_used = default_workers() if workers is None else workers
     text = [
-        "# DAC vs DAAC: what our measurements show", "",
-        f"Regenerate with `rov-sim report --out DIR{' --quick' if plan == QUICK_PLAN else ''}`. "
-        f"Paper mission, {g.duration_s:g} s per sweep run, h in {list(g.h_values)} s, "
-        f"noise seeds {list(g.seeds)}; gains checked against DAC's (42)-(43) but not "
-        f"enforced. Errors are means over the bounded runs of a cell.", "",
+        "# DAC vs DAAC: the paper's three claims, measured", "",
+        f"Regenerate with `rov-sim report --out DIR{' --quick' if plan == QUICK_PLAN else ''}`."
+        f" Paper mission; DAC's sampling conditions (42)-(43) are checked for every run but "
+        f"not enforced. A run is unbounded from the sample at which it diverges; errors are "
+        f"over bounded runs only.", "",
+        "| claim | result |", "|---|---|",
+        *(f"| {title} | {result} |" for title, (_, result) in zip(
+            ("1: DAC has smaller path errors than DAAC",
+             "2: DAAC goes unstable for other choices of K_p and K_v",
+             "3: DAC stays stable at h of about 0.5 s where DAAC does not"), claims)),
+        "", "## What ran", "", markdown_table(setup),
         "## The paper mission (analogues of Figs. 3 and 4)", "",
-        f"h = {MISSION_H_S:g} s, noise on, seed 0, scaled gains, Gamma = I.", "",
+        f"h = {MISSION_H_S:g} s, noise on, seed {mission_rows[0]['seed']}, scaled gains, "
+        f"Gamma = I.", "",
+        markdown_table(mission_rows, ("design", "bounded", "diverged_at_s", "rms_pos_m",
+                                      "max_pos_m", "rms_att_rad", "max_att_rad")),
         "![geometric path errors](mission_path_errors.png)", "",
         "![rate path errors](mission_rate_errors.png)", "",
-        claim1_text(dist, h_summary), claim2_text(grid_summary, g), claim3_text(h_summary, g),
-        "## Monte Carlo with baselines", "", montecarlo.distributions_markdown(dist),
-        "## Beyond the paper's settings", "", studies.__doc__.strip(), "",
-        "\n".join(study_md),
-        "## Tables", "", "- `sweep_h.md` / `sweep_h.csv`: the h sweep per cell;",
-        "- `sweep_grid.md` / `sweep_grid.csv`: the K_p x K_v grid per cell;",
-        "- `sweep_runs.csv`: every run; `studies.csv`; `montecarlo.json`.", "",
+        *(markdown for markdown, _ in claims),
+        "## Monte Carlo with baselines", "",
+        f"h = {MISSION_H_S:g} s, noise on, {len(plan.montecarlo_seeds)} seeds per controller; "
+        f"percentiles over the bounded runs.", "",
+        montecarlo.distributions_markdown(dist),
+        "## Beyond the paper's settings", "", studies_overview(study_rows),
+        *study_md,
+        "## Files", "",
+        "- `sweep_h.md` / `sweep_h.csv` and `sweep_grid.md` / `sweep_grid.csv`: every cell;",
+        "- `sweep_runs.csv`: every sweep run; `studies.csv`; `montecarlo.json`.", "",
         "## Run time", "",
-        "Wall time of this report: " + ", ".join(f"{k} {v:.0f} s" for k, v in timings.items())
-        + f"; total {total:.0f} s.", ""]
+        f"Wall time of this report with {workers_used} workers: "
+        + ", ".join(f"{k} {v:.0f} s" for k, v in timings.items()) + f"; total {total:.0f} s.",
+        ""]
     path = out_dir / "report.md"
     path.write_text("\n".join(text))
     return path
