@@ -212,8 +212,16 @@ def claim3(h_summary: list, grid: sweep.SweepGrid) -> tuple:
         bounded[d] = (sum(c["bounded_runs"] for c in cells), sum(c["runs"] for c in cells))
     (dac_ok, dac_n), (daac_ok, daac_n) = bounded["DAC"], bounded["DAAC"]
     outcome = ("holds" if dac_ok == dac_n and daac_ok < daac_n else "does not hold")
+    largest = {}
+    for d in DESIGNS:
+        cells = [s for s in h_summary if s["choice"] == "scaled" and s["design"] == d]
+        failing = {s["h_s"] for s in cells if s["bounded_runs"] < s["runs"]}
+        ok = [s["h_s"] for s in cells if s["h_s"] not in failing]
+        largest[d] = f"{max(ok):g} s" if ok else "none"
     result = (f"at h = {h_claim:g} s with the scaled gains DAC is bounded in {dac_ok} of "
-              f"{dac_n} runs, DAAC in {daac_ok} of {daac_n}: the claim {outcome} here")
+              f"{dac_n} runs, DAAC in {daac_ok} of {daac_n}: the claim {outcome} there; "
+              f"largest h with every run bounded (scaled gains): "
+              + ", ".join(f"{d} {v}" for d, v in largest.items()))
     text = [
         "## Claim 3: DAC stays stable at h of about 0.5 s where DAAC does not", "",
         f"h sweep (`sweep_h.md`): scaled gains K_p = I/h, K_v = M_lower/h; fixed gains "

@@ -1,4 +1,5 @@
-"""The experiments' machinery on tiny grids: specs, pool, bounded detection, report."""
+"""The experiments' machinery on tiny grids: specs, pool, bounded detection (the report:
+test_report.py)."""
 import os
 import signal
 import time
@@ -13,7 +14,6 @@ from rov_adaptive_control.experiments.studies import QUICK_PLAN, study_specs
 from rov_adaptive_control.experiments.tables import aggregate, markdown_table
 from rov_adaptive_control.sim.scenario import Scenario
 from rov_adaptive_control.control.config import ControllerConfig
-from rov_adaptive_control.cli.sim import main
 
 TINY = replace(sweep.QUICK_GRID, h_values=(0.05, 0.5), kp_multiples=(1.0, 2.5),
                kv_multiples=(1.0,), grid_h_values=(0.05,), seeds=(0, 1), duration_s=2.0)
@@ -121,13 +121,3 @@ def test_studies_cover_every_study():
     studies = {dict(s.labels)["study"] for s in study_specs(QUICK_PLAN)}
     assert studies == {"gamma", "tau2_rule", "m_lower", "noise_scale", "initial_offset",
                        "baselines"}
-
-
-def test_quick_report_mentions_each_claim_and_existing_figures(tmp_path):
-    assert main(["report", "--quick", "--out", str(tmp_path), "--workers", "2"]) == 0
-    text = (tmp_path / "report.md").read_text()
-    for claim in ("Claim 1", "Claim 2", "Claim 3"):
-        assert claim in text
-    figures = [part.split(")")[0] for part in text.split("](")[1:]]
-    assert any("mission_path_errors.png" in f for f in figures)
-    assert figures and all((tmp_path / f).is_file() for f in figures if f.endswith(".png"))
