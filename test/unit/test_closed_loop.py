@@ -54,7 +54,7 @@ def test_dac_with_the_papers_gains_tracks_in_steady_state(dac_paper_runs, noise)
 
 
 def test_dac_takes_the_real_part_at_every_sample_with_the_papers_gains(dac_paper_runs):
-    """b_bar = 0 and c_bar = |a|^2 >= 0 with K_p = I/h, K_v = M_lower/h (the note)."""
+    """b_bar = 0 and c_bar = |a|^2 >= 0 with K_p = I/h, K_v = M_lower/h (docs/equations.md §5)."""
     assert dac_paper_runs[False].metrics["tau2_branch_counts"] == {"real_part": 6000}
 
 

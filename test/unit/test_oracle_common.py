@@ -227,7 +227,7 @@ def masked_norms(U, n_blocks):
 
 
 class OracleDAC:
-    """DAC (Design I) from the equations, history and update order as the note fixes them."""
+    """DAC (Design I) from the equations, history and update order as docs/equations.md §5 fixes them."""
 
     def __init__(self, K_p, K_v, M_l, h, Gamma, U0=None, rule="paper"):
         self.K_p, self.K_v, self.M_l, self.h, self.rule = K_p, K_v, M_l, h, rule
@@ -367,7 +367,7 @@ def test_oracle_coriolis_masks_are_the_S_e_i_blocks():
 
 
 def test_oracle_euler_plant_error_recursions_hold():
-    """eta~_(n+1) = (I - h K_p) eta~_n + a on the Euler model (the note's (30)-(32) terms)."""
+    """eta~_(n+1) = (I - h K_p) eta~_n + a on the Euler model (the terms of (30)-(32), docs/equations.md §5)."""
     rng = np.random.default_rng(2)
     K_p, _ = gains_args()
     for _ in range(10):

@@ -1,4 +1,4 @@
-"""The regressor phi(U; eta, nu) against the model written here (the note's 'The regressor').
+"""The regressor phi(U; eta, nu) against the model written here (docs/equations.md §2).
 
 phi(U*) = C(nu) nu + D(|nu|) nu + g_F(eta) = -p, with U* = true_blocks of the case study's
 matrices built in this file; the Coriolis masks S_i at their exact positions; the regressor

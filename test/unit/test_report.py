@@ -11,6 +11,7 @@ from rov_adaptive_control.experiments import report
 from rov_adaptive_control.experiments.tables import (BROKEN_MARK, paired_outcomes,
                                                      stability_cell, stability_grid,
                                                      unbounded_counts)
+from test_stand_alone import offending_lines
 
 GRID = report.QUICK_PLAN.grid
 DESIGNS = ("DAC", "DAAC")
@@ -199,8 +200,7 @@ def test_no_section_is_a_long_list_and_nothing_points_outside_the_repo(quick):
     for heading, lines in _sections(text).items():
         bullets = [line for line in lines if re.match(r"\s*[-*] ", line)]
         assert len(bullets) <= MAX_BULLETS, heading
-    for reference in ("the note", "../shared", "/work/shared", "paper-reading"):
-        assert reference not in text
+    assert not offending_lines(text)
 
 
 # The builders on hand-made rows.
