@@ -1,17 +1,24 @@
-"""Parameter declaration helpers and the main() of every node (no equations here).
+"""The nodes' parameters on ROS, made from their declarations (rov_adaptive_control.parameters);
+QoS profiles and the main() of every node (no equations here).
 
-Every parameter is declared with a ParameterDescriptor: a description that states the unit,
-a FloatingPointRange / IntegerRange where one applies, read_only for structure.
+Every parameter is declared with a ParameterDescriptor made from its ParameterDeclaration: the
+description with the unit, a FloatingPointRange / IntegerRange where it has bounds, read_only
+unless it is live (or locked by its switch), the other rules as additional_constraints.
+rclpy enforces the type, read-only and the range of scalars before any callback; the on-set
+check refuses whatever else the declaration refuses (array lengths and element ranges, one
+of, NaN in arrays, the node's relations) with the declaration's reason, and nothing changes.
 """
 import gc
-import math
 
 import rclpy
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
+                                SetParametersResult)
 from rclpy.executors import ExternalShutdownException
 from rclpy.parameter import Parameter
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy)
 
+from rov_adaptive_control.parameters.declaration import (BOOL, DOUBLE, DOUBLE_ARRAY, INTEGER,
+                                                         STRING, STRING_ARRAY)
 from rov_adaptive_control.ros.executor import LeanExecutor
 
 # Reliable, volatile, deep enough that real-time mode never blocks on one slow reader.
@@ -31,76 +38,70 @@ CLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                        reliability=ReliabilityPolicy.RELIABLE,
                        durability=DurabilityPolicy.VOLATILE)
 
-BIG = 1e9  # upper end of "practically unbounded" ranges
+ROS_TYPES = {BOOL: Parameter.Type.BOOL, INTEGER: Parameter.Type.INTEGER,
+             DOUBLE: Parameter.Type.DOUBLE, STRING: Parameter.Type.STRING,
+             DOUBLE_ARRAY: Parameter.Type.DOUBLE_ARRAY,
+             STRING_ARRAY: Parameter.Type.STRING_ARRAY}
+REFUSED = "refused, nothing changed"
 
 
-def float_range(lo: float, hi: float, step: float = 0.0) -> list:
-    return [FloatingPointRange(from_value=float(lo), to_value=float(hi), step=float(step))]
+def descriptor(declaration, locked: bool = False) -> ParameterDescriptor:
+    """The ParameterDescriptor of a declaration; locked: read-only by its locked_by switch.
+
+    A range is given to rclpy as FloatingPointRange (doubles, and each element of a double
+    array, where rclpy does not enforce it: the on-set check does) or IntegerRange."""
+    out = ParameterDescriptor(description=declaration.described(),
+                              read_only=declaration.read_only or locked,
+                              additional_constraints=declaration.constraints())
+    if declaration.bounds is not None:
+        lo, hi = declaration.bounds
+        if declaration.kind in (DOUBLE, DOUBLE_ARRAY):
+            out.floating_point_range = [FloatingPointRange(from_value=float(lo),
+                                                           to_value=float(hi), step=0.0)]
+        elif declaration.kind == INTEGER:
+            out.integer_range = [IntegerRange(from_value=int(lo), to_value=int(hi), step=1)]
+    return out
 
 
-def int_range(lo: int, hi: int, step: int = 1) -> list:
-    return [IntegerRange(from_value=int(lo), to_value=int(hi), step=int(step))]
+def declare_parameters(node, parameters, *, check_sets: bool = True) -> dict:
+    """Declare every parameter of `parameters` (a NodeParameters) on node, in order, and
+    return their values by name, validated by the declarations and the relations (ValueError
+    naming the parameter and the value: the node does not start). A declaration with
+    locked_by is read-only when that switch (declared before it) is true.
 
-
-def declare(node, name: str, default, description: str, *, read_only: bool = False,
-            lo=None, hi=None, constraints: str = "", dynamic_typing: bool = False):
-    """Declare one parameter with its descriptor; ranges from lo/hi by the default's type.
-
-    rclpy enforces a range on scalar parameters only; on double arrays the range is stated in
-    the descriptor (element-wise) and enforced by the node's own validation."""
-    descriptor = ParameterDescriptor(description=description, read_only=read_only,
-                                     additional_constraints=constraints,
-                                     dynamic_typing=dynamic_typing)
-    if lo is not None and hi is not None:
-        if isinstance(default, bool):
-            pass
-        elif default in (Parameter.Type.DOUBLE, Parameter.Type.DOUBLE_ARRAY):
-            descriptor.floating_point_range = float_range(lo, hi)
-        elif isinstance(default, int):
-            descriptor.integer_range = int_range(lo, hi)
-        elif isinstance(default, float):
-            descriptor.floating_point_range = float_range(lo, hi)
-        elif isinstance(default, (list, tuple)) and default and isinstance(default[0], float):
-            descriptor.floating_point_range = float_range(lo, hi)
-    return node.declare_parameter(name, default, descriptor)
-
-
-def declare_tap_parameters(node, verb: str, depth: int) -> tuple:
-    """The read-only parameters of a topic tap (mcap_recorder, foxglove_bridge):
-    topic_prefixes, topics, depth (default `depth`) and discovery_period_s. Returns
-    (TopicSelection, depth, discovery_period_s) of their values; verb says what the node does
-    with a topic ("record", "serve")."""
-    from rov_adaptive_control.io.recording import DEFAULT_PREFIXES, DEFAULT_TOPICS, TopicSelection
-
-    ro = dict(read_only=True)
-    declare(node, "topic_prefixes", list(DEFAULT_PREFIXES), f"{verb} every topic starting "
-            "with one of these", constraints="absolute names", **ro)
-    declare(node, "topics", list(DEFAULT_TOPICS), f"{verb} these topics too (exact names)",
-            constraints="absolute names", **ro)
-    declare(node, "depth", depth, "queue depth of each subscription, messages", lo=1,
-            hi=100000, **ro)
-    declare(node, "discovery_period_s", 0.2, "look for new topics this often, s", lo=1e-3,
-            hi=60.0, **ro)
-    g = lambda name: node.get_parameter(name).value  # noqa: E731
-    selection = TopicSelection(prefixes=tuple(t for t in g("topic_prefixes") if t),
-                               topics=tuple(t for t in g("topics") if t))
-    return selection, g("depth"), g("discovery_period_s")
-
-
-def check_vector(name: str, values, length, lo: float, hi: float, unit: str):
-    """A list of floats of the given length(s), finite, within [lo, hi]; ValueError naming
-    the rule otherwise."""
-    lengths = (length,) if isinstance(length, int) else tuple(length)
-    values = list(values)
-    if len(values) not in lengths:
-        raise ValueError(f"{name} must have {' or '.join(map(str, lengths))} elements, "
-                         f"got {len(values)}")
-    for i, v in enumerate(values):
-        if not math.isfinite(v):
-            raise ValueError(f"{name}[{i}] must be finite, got {v!r}")
-        if v < lo or v > hi:
-            raise ValueError(f"{name}[{i}] = {v!r} {unit} is outside [{lo:g}, {hi:g}]")
+    check_sets: add the on-set callback that refuses a set the declarations refuse. A node
+    with its own on-set callback passes False and calls `refusal` first in it (rclpy calls the
+    callback added last first, so a second one would run after the node's own)."""
+    for declaration in parameters:
+        locked = bool(declaration.locked_by) and \
+            node.get_parameter(declaration.locked_by).value is True
+        default = ROS_TYPES[declaration.kind] if declaration.default is None \
+            else declaration.default
+        node.declare_parameter(declaration.name, default, descriptor(declaration, locked))
+    values = parameters.validate(current_values(node, parameters))
+    if check_sets:
+        def on_set(params):
+            reason = refusal(parameters, params, current_values(node, parameters))
+            return SetParametersResult(successful=not reason, reason=reason)
+        node.add_on_set_parameters_callback(on_set)
     return values
+
+
+def current_values(node, parameters) -> dict:
+    """{name: value} of the node's parameters as rclpy holds them (None: unset)."""
+    return {name: node.get_parameter_or(name).value for name in parameters.names()}
+
+
+def refusal(parameters, params, current: dict) -> str:
+    """'' when the set `params` (rclpy Parameters) keeps every rule of the declarations and
+    the relations over `current` with the set applied; else the reason, naming the parameter
+    and the value. Names the declarations do not hold (use_sim_time) are left to rclpy."""
+    changes = {p.name: p.value for p in params if p.name in parameters}
+    try:
+        parameters.validate_changes(changes, current)
+    except ValueError as exc:
+        return f"{REFUSED}: {exc}"
+    return ""
 
 
 def freeze_startup_objects() -> None:

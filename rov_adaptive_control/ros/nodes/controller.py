@@ -48,9 +48,11 @@ step is a labelled key/value (eta_err[x] ... U_norm[15], branch, Q, dQ_pred, ...
 written with repr so that they read back exactly; a labelled, self-describing standard message
 that also carries the string-valued tau2 branch (a Float64MultiArray could not).
 
-Live parameters (on-set callback): a set is merged with the current values, a candidate law is
-built by the core (ControllerConfig.build: shapes, signs, NaN, (42)-(43) for DAC at the running
-h); on any ValueError the set is refused with the core's reason and nothing changes. A valid
+Live parameters (on-set callback): each value is checked by its declaration
+(rov_adaptive_control.parameters.controller: type, length, range, one of, gamma's count for the
+design), the set is merged with the current values and a candidate law is built by the core
+(ControllerConfig.build: symmetry, definiteness, (42)-(43) for DAC at the running h); on any
+ValueError the set is refused with that reason and nothing changes. A valid
 set is applied at the start of the next sample: gains via law.set_gains (estimates kept);
 a change of `design` switches to a new law of that design with fresh initial estimates
 (U_i = 0, DAAC U_16 = M_lower) and no history, logged and counted in the diagnostics.
@@ -72,14 +74,11 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from rov_adaptive_control.ros import conversions as rc
 from rov_adaptive_control.ros.endpoints import publisher, subscription, unheard_note
-from rov_adaptive_control.control.gains import DAAC_BLOCKS, DAC_BLOCKS, TAU2_RULES
 from rov_adaptive_control.model.kinematics import GimbalLockError
-from rov_adaptive_control.control.laws import DESIGNS
-from rov_adaptive_control.control.robust import RobustAdaptation
-from rov_adaptive_control.ros.parameters import (BIG, CLOCK_QOS, RECORD_QOS, STREAM_QOS,
-                                             check_vector, declare, run_node)
-from rov_adaptive_control.control.config import ControllerConfig
-from rov_adaptive_control.model.vehicle import PAPER_M_LOWER
+from rov_adaptive_control.parameters.controller import (ADAPTIVE_CONTROLLER, LAW_PARAMETERS,
+                                                        SAFETY_LIMITS, controller_config)
+from rov_adaptive_control.ros.parameters import (CLOCK_QOS, RECORD_QOS, REFUSED, STREAM_QOS,
+                                                 declare_parameters, refusal, run_node)
 
 # The latest windows, also those published before this node joined (transient-local).
 WINDOW_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
@@ -87,14 +86,10 @@ WINDOW_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
 # Odometry samples kept while they wait for their reference (oldest dropped, counted stale).
 MAX_PENDING = 100
-LIVE_PARAMETERS = ("design", "K_p", "K_v", "M_lower", "gamma", "tau2_rule", "tau_max",
-                   "projection_bound", "sigma", "dead_zone")
-# Limits that lock_safety_limits makes read-only.
-SAFETY_LIMITS = ("tau_max", "input_timeout_samples", "reference_timeout_samples",
-                 "odometry_timeout_s", "max_estimate_deviation",
-                 "reference_timeout_s", "max_abs_position_m", "max_abs_velocity")
-GAIN_MAX = 1e9
-DEFAULT_TAU_MAX = [1e4] * 6
+# What a set rebuilds the law from (at the next sample); SAFETY_LIMITS: what
+# lock_safety_limits makes read-only. Both from the declarations.
+LIVE_PARAMETERS = LAW_PARAMETERS
+__all__ = ["ControllerNode", "LIVE_PARAMETERS", "SAFETY_LIMITS", "main"]
 REFUSAL_KINDS = ("stamp", "non_finite", "quaternion", "frame", "range", "structure")
 TAU2_BRANCHES = ("root", "real_part", "vertex", "none")
 DIAGNOSTICS_PERIOD_S = 1.0
@@ -169,68 +164,10 @@ class ControllerNode(Node):
 
     # --- parameters -----------------------------------------------------------------------
     def _declare_parameters(self) -> None:
-        ro = dict(read_only=True)
-        declare(self, "lock_safety_limits", False, "true: tau_max, the input timeouts and the "
-                "input ranges are read-only for this run (set at start only)", **ro)
-        limits = dict(read_only=bool(self.get_parameter("lock_safety_limits").value))
-        declare(self, "design", "DAC", "control law: DAC (Design I) or DAAC (Design II); a "
-                "change restarts the estimates", constraints="one of: " + ", ".join(DESIGNS))
-        declare(self, "h_s", 0.05, "sampling period h, s (checked against odometry stamps)",
-                lo=1e-4, hi=10.0, **ro)
-        declare(self, "K_p", Parameter.Type.DOUBLE_ARRAY,
-                "diagonal of K_p, 1/s (6 elements, each in [0, 1e9]); unset = I/h", lo=0.0,
-                hi=GAIN_MAX, constraints="6 elements >= 0; DAC: max < 2/h (42)")
-        declare(self, "K_v", Parameter.Type.DOUBLE_ARRAY,
-                "diagonal of K_v, N s/m (x3) and N m s/rad (x3), each in [0, 1e9]; unset = "
-                "M_lower/h", lo=0.0, hi=GAIN_MAX,
-                constraints="6 elements >= 0; DAC: (2/h) M_lower - K_v > 0 (43)")
-        declare(self, "M_lower", [float(v) for v in PAPER_M_LOWER],
-                "diagonal of M_lower (lower bound of M), kg (x3) and kg m^2 (x3), each in "
-                "(0, 1e9]", lo=0.0, hi=GAIN_MAX, constraints="6 elements > 0")
-        declare(self, "gamma", [1.0], "adaptation gains Gamma_i = gamma_i I, dimensionless "
-                "scale: 1 element (all blocks) or one per block (15 DAC, 16 DAAC), each in "
-                "[0, 1e9]", lo=0.0, hi=GAIN_MAX, constraints="1, 15 (DAC) or 16 (DAAC) elements")
-        declare(self, "tau2_rule", "paper", "DAC tau2: paper (eq. (32) root, else (46)) or "
-                "vertex (always (46))", constraints="one of: " + ", ".join(TAU2_RULES))
-        declare(self, "projection_bound", 0.0, "robust adaptation: radius of "
-                "||U_i - U_i(0)||_F per block, units of the block's entries; 0 = off",
-                lo=0.0, hi=BIG)
-        declare(self, "sigma", 0.0, "robust adaptation: leakage rate towards U(0), 1/s; "
-                "0 = off", lo=0.0, hi=BIG, constraints="h sigma < 1")
-        declare(self, "dead_zone", 0.0, "robust adaptation: no update while |nu~| is below "
-                "this (m/s and rad/s, norm of the 6-vector); 0 = off", lo=0.0, hi=BIG)
-        declare(self, "tau_max", list(DEFAULT_TAU_MAX), "saturation |tau_i| <= tau_max[i]: "
-                "N (X, Y, Z) and N m (K, M, N), each in [0, 1e9]; the wrench is clamped",
-                lo=0.0, hi=BIG, constraints="6 elements >= 0", **limits)
-        declare(self, "enforce_sampling_conditions", True, "DAC refuses gains that break "
-                "(42)-(43) for h", **ro)
-        declare(self, "input_timeout_samples", 3, "failsafe when the odometry skips more "
-                "than this many samples (mission time, samples of h)", lo=1, hi=1000000,
-                **limits)
-        declare(self, "reference_timeout_samples", 8, "failsafe when the newest reference "
-                "window is older than this many samples at t_n (mission time); 8 = a "
-                "10-sample window less the two samples the law needs, so that a reference "
-                "node lagging within its window is not a fault", lo=1, hi=1000000, **limits)
-        declare(self, "odometry_timeout_s", 2.0, "failsafe when no new odometry sample came "
-                "for this long (wall s, steady clock)", lo=1e-3, hi=3600.0, **limits)
-        declare(self, "reference_timeout_s", 2.0, "failsafe when odometry n waited this long "
-                "(wall s) for the reference at t_n and t_(n+1)", lo=1e-3, hi=3600.0, **limits)
-        declare(self, "max_abs_position_m", 1e7, "odometry / reference positions beyond "
-                "+-this (m, NED) are refused", lo=1.0, hi=BIG, **limits)
-        declare(self, "max_abs_velocity", 1e3, "odometry body velocities and reference "
-                "rates beyond +-this (m/s, rad/s) are refused", lo=1e-3, hi=BIG, **limits)
-        declare(self, "max_estimate_deviation", 1e6, "failsafe when an estimate block moved "
-                "more than this (Frobenius, units of its entries) from its initial value: "
-                "runaway adaptation, whose clamped wrench would be bounded but meaningless",
-                lo=1.0, hi=BIG, **limits)
-        for name, default, desc in (
-                ("odometry_topic", "/rov/odometry", "measured state (nav_msgs/Odometry)"),
-                ("window_topic", "/rov/reference/window",
-                 "reference window (trajectory_msgs/MultiDOFJointTrajectory)"),
-                ("wrench_topic", "/rov/wrench", "commanded wrench (geometry_msgs/WrenchStamped)"),
-                ("state_topic", "/rov/controller/state",
-                 "law internals (diagnostic_msgs/DiagnosticStatus)")):
-            declare(self, name, default, desc, **ro)
+        """The parameters of ADAPTIVE_CONTROLLER (rov_adaptive_control.parameters.controller),
+        each validated on its own; the law built from them checks the rest. Sets are checked
+        in _on_set_parameters."""
+        declare_parameters(self, ADAPTIVE_CONTROLLER, check_sets=False)
 
     def _value(self, name: str):
         """A parameter's value; None for a declared but unset one (K_p, K_v).
@@ -246,47 +183,32 @@ class ControllerNode(Node):
             self._values[p.name] = p.value
 
     def _build(self, values: dict):
-        """A new law from parameter values; ValueError (reason) for anything invalid."""
-        design = values["design"]
-        if design not in DESIGNS:
-            raise ValueError(f"design must be one of {DESIGNS}, got {design!r}")
-        n_blocks = DAC_BLOCKS if design == "DAC" else DAAC_BLOCKS
-        K_p = None if values["K_p"] is None else \
-            check_vector("K_p", values["K_p"], 6, 0.0, GAIN_MAX, "1/s")
-        K_v = None if values["K_v"] is None else \
-            check_vector("K_v", values["K_v"], 6, 0.0, GAIN_MAX, "N s/m, N m s/rad")
-        M_lower = check_vector("M_lower", values["M_lower"], 6, 0.0, GAIN_MAX, "kg, kg m^2")
-        if min(M_lower) <= 0.0:
-            raise ValueError(f"M_lower must be > 0 (positive definite), got {M_lower}")
-        gamma = check_vector("gamma", values["gamma"], (1, n_blocks), 0.0, GAIN_MAX, "")
-        check_vector("tau_max", values["tau_max"], 6, 0.0, BIG, "N, N m")
-        if values["tau2_rule"] not in TAU2_RULES:
-            raise ValueError(f"tau2_rule must be one of {TAU2_RULES}, got {values['tau2_rule']!r}")
-        bound = values["projection_bound"]
-        robust = RobustAdaptation(projection_bound=None if bound == 0.0 else bound,
-                                  sigma=values["sigma"], dead_zone=values["dead_zone"])
-        config = ControllerConfig(design=design, K_p=K_p, K_v=K_v, M_lower=tuple(M_lower),
-                                  gamma=gamma[0] if len(gamma) == 1 else gamma,
-                                  tau2_rule=values["tau2_rule"],
-                                  enforce_sampling_conditions=self.enforce, robust=robust)
+        """A new law from parameter values, each valid on its own (declarations); ValueError
+        (the core's reason) for a combination the core refuses: the gains' symmetry and
+        definiteness, (42)-(43) for DAC at the running h, h sigma < 1."""
+        config = controller_config(dict(values, enforce_sampling_conditions=self.enforce))
         return config.build(self.h_s)
 
     def _on_set_parameters(self, params) -> SetParametersResult:
-        live = {p.name: p for p in params if p.name in LIVE_PARAMETERS}
-        if not live:
-            return SetParametersResult(successful=True)
-        values = {name: self._value(name) for name in LIVE_PARAMETERS}
-        for name, p in live.items():
-            values[name] = p.value
-        try:
-            candidate = self._build(values)
-        except ValueError as exc:
+        """Refuse a set that breaks a declaration or the relation of gamma and design (the
+        declaration's reason), or whose law the core refuses (the core's reason); a valid
+        set of law parameters is applied at the start of the next sample (_apply_pending)."""
+        current = {name: self._value(name) for name in ADAPTIVE_CONTROLLER.names()}
+        reason = refusal(ADAPTIVE_CONTROLLER, params, current)
+        live = sorted(p.name for p in params if p.name in LIVE_PARAMETERS)
+        candidate = None
+        if not reason and live:
+            values = dict(current, **{p.name: p.value for p in params})
+            try:
+                candidate = self._build(values)
+            except ValueError as exc:
+                reason = f"{REFUSED}: {exc}"
+        if reason:
             self.counters["parameter_refusals"] += 1
-            reason = f"refused, nothing changed: {exc}"
-            self.get_logger().warn(f"parameter set {sorted(live)} {reason}")
+            self.get_logger().warn(f"parameter set {sorted(p.name for p in params)} {reason}")
             return SetParametersResult(successful=False, reason=reason)
-        # Applied at the start of the next sample (_apply_pending).
-        self._pending = (candidate, np.asarray(values["tau_max"], dtype=float), sorted(live))
+        if candidate is not None:
+            self._pending = (candidate, np.asarray(values["tau_max"], dtype=float), live)
         return SetParametersResult(successful=True)
 
     def _apply_pending(self) -> None:

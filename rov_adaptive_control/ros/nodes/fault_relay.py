@@ -22,7 +22,8 @@ from rclpy.node import Node
 
 from rov_adaptive_control.ros import conversions as rc
 from rov_adaptive_control.ros.endpoints import publisher, subscription
-from rov_adaptive_control.ros.parameters import STREAM_QOS, declare, run_node
+from rov_adaptive_control.parameters.fault_relay import FAULT_RELAY
+from rov_adaptive_control.ros.parameters import STREAM_QOS, declare_parameters, run_node
 from rov_adaptive_control.ros.topic_tap import message_class
 
 DIAGNOSTICS_PERIOD_S = 1.0
@@ -33,40 +34,25 @@ class FaultRelay(Node):
 
     def __init__(self, **kwargs):
         super().__init__("fault_relay", **kwargs)
-        ro = dict(read_only=True)
-        declare(self, "input_topic", "/rov/plant/odometry", "topic relayed from", **ro)
-        declare(self, "output_topic", "/rov/odometry", "topic relayed to", **ro)
-        declare(self, "message_type", "nav_msgs/msg/Odometry", "type of both topics "
-                "(pkg/msg/Type)", **ro)
-        declare(self, "seed", 0, "seed of numpy.random.default_rng for the fault decisions",
-                lo=0, hi=2**31 - 1, **ro)
-        declare(self, "drop_probability", 0.3, "probability that a message is dropped",
-                lo=0.0, hi=1.0, **ro)
-        declare(self, "delay_probability", 0.1, "probability that a kept message is "
-                "delayed (and so reordered)", lo=0.0, hi=1.0, **ro)
-        declare(self, "max_delay_messages", 2, "a delayed message comes out after 1 .. this "
-                "many later arrivals (samples, for a plant at 1/h)", lo=1, hi=1000, **ro)
-        declare(self, "duplicate_probability", 0.1, "probability that a forwarded message is "
-                "published twice", lo=0.0, hi=1.0, **ro)
-        g = lambda name: self.get_parameter(name).value  # noqa: E731
-        msg_type = message_class(g("message_type"))
-        self.p_drop, self.p_delay, self.p_dup = (g("drop_probability"),
-                                                 g("delay_probability"),
-                                                 g("duplicate_probability"))
-        self.max_delay = g("max_delay_messages")
-        self.rng = np.random.default_rng(g("seed"))
+        p = declare_parameters(self, FAULT_RELAY)
+        msg_type = message_class(p["message_type"])
+        self.p_drop, self.p_delay, self.p_dup = (p["drop_probability"],
+                                                 p["delay_probability"],
+                                                 p["duplicate_probability"])
+        self.max_delay = p["max_delay_messages"]
+        self.rng = np.random.default_rng(p["seed"])
         self.held = []                  # [arrivals left, serialized message], oldest first
         self.counters = dict(received=0, forwarded=0, dropped=0, delayed=0, duplicated=0,
                              reordered=0)
-        self.pub = publisher(self, msg_type, g("output_topic"), STREAM_QOS)
+        self.pub = publisher(self, msg_type, p["output_topic"], STREAM_QOS)
         self.diag_pub = publisher(self, DiagnosticArray, "/diagnostics", 10)
-        self.sub = subscription(self, msg_type, g("input_topic"), self._on_message, STREAM_QOS,
+        self.sub = subscription(self, msg_type, p["input_topic"], self._on_message, STREAM_QOS,
                                 raw=True)
         self.timer = self.create_timer(DIAGNOSTICS_PERIOD_S, self._publish_diagnostics)
         self.get_logger().info(
-            f"fault_relay: {g('input_topic')} -> {g('output_topic')} ({g('message_type')}), "
+            f"fault_relay: {p['input_topic']} -> {p['output_topic']} ({p['message_type']}), "
             f"drop {self.p_drop}, delay {self.p_delay} (up to {self.max_delay}), duplicate "
-            f"{self.p_dup}, seed {g('seed')}")
+            f"{self.p_dup}, seed {p['seed']}")
 
     def _on_message(self, raw: bytes) -> None:
         self.counters["received"] += 1

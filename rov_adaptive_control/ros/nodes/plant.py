@@ -52,16 +52,15 @@ from rosgraph_msgs.msg import Clock
 from rov_adaptive_control.ros import conversions as rc
 from rov_adaptive_control.ros.endpoints import publisher, subscription, unheard_note
 from rov_adaptive_control.sim.latency import LatencyHistogram
-from rov_adaptive_control.sim.reference import PATH_NAMES, make_path
-from rov_adaptive_control.ros.parameters import (CLOCK_QOS, RECORD_QOS, STREAM_QOS, check_vector, declare,
-                                             run_node)
-from rov_adaptive_control.sim.scenario import Scenario, plant_params
+from rov_adaptive_control.sim.reference import make_path
+from rov_adaptive_control.parameters.plant import PLANT_SIM, scenario as plant_scenario
+from rov_adaptive_control.ros.parameters import (CLOCK_QOS, RECORD_QOS, STREAM_QOS,
+                                                 declare_parameters, run_node)
+from rov_adaptive_control.sim.scenario import plant_params
 from rov_adaptive_control.sim.plant import PlantSimulator
 
-MODES = ("lockstep", "realtime")
 # A wrench later than this many samples is not timed (its odometry's send time is dropped).
 LATENCY_WINDOW_SAMPLES = 100
-STALE_WRENCH_POLICIES = ("zero", "hold")
 
 
 class PlantNode(Node):
@@ -73,12 +72,7 @@ class PlantNode(Node):
         self.mode = p["mode"]
         self.hold_stale = p["stale_wrench_policy"] == "hold"
         self.h_s = p["h_s"]
-        scenario = Scenario(path=p["path"], duration_s=p["duration_s"], h_s=p["h_s"],
-                            substeps=p["substeps"], noise=p["noise"],
-                            noise_scale=p["noise_scale"], seed=p["seed"],
-                            mass_events=p["mass_events"],
-                            initial_offset=tuple(p["initial_offset"]))
-        scenario.validate()
+        scenario = plant_scenario(p)
         path = make_path(scenario.path)
         params = plant_params(scenario, path)
         self.noise = params.noise
@@ -123,61 +117,8 @@ class PlantNode(Node):
 
     # --- parameters -----------------------------------------------------------------------
     def _declare_parameters(self) -> dict:
-        ro = dict(read_only=True)
-        specs = [
-            ("mode", "lockstep", "lockstep: advance to t_(n+1) only on the wrench stamped t_n; "
-             "realtime: wall timer at 1/h, ZOH of the latest wrench", ro, None, None,
-             "one of: " + ", ".join(MODES)),
-            ("path", "paper_mission", "reference path whose eta_r(0) (+ initial_offset) is the "
-             "initial pose", ro, None, None, "one of: " + ", ".join(PATH_NAMES)),
-            ("initial_offset", [0.0] * 6, "eta(0) - eta_r(0): m (x, y, z), rad (phi, theta, "
-             "psi)", ro, -1e3, 1e3, "6 elements"),
-            ("h_s", 0.05, "sampling period h, s", ro, 1e-4, 10.0, ""),
-            ("substeps", 10, "RK4 substeps per sample (wrench held over the sample)", ro, 1,
-             1000, ""),
-            ("noise", False, "measurement noise on (Gaussian, the note's sigmas)", ro, None,
-             None, ""),
-            ("noise_scale", 1.0, "factor on the noise sigmas, dimensionless", ro, 0.0, 100.0, ""),
-            ("seed", 0, "seed of numpy.random.default_rng for the noise", ro, 0, 2**31 - 1, ""),
-            ("mass_events", True, "apply the payload mass steps of the path (Section V)", ro,
-             None, None, ""),
-            ("duration_s", 300.0, "run length, s; the plant stops after round(duration_s/h) "
-             "samples", ro, 1e-3, 1e7, ""),
-            ("wrench_timeout_s", 30.0, "lockstep: wall time to wait for the wrench stamped "
-             "t_n before advancing with the previous wrench (counted), s", {}, 1e-3, 3600.0,
-             ""),
-            ("republish_period_s", 1.0, "lockstep: re-publish sample n this often (wall s) "
-             "while its wrench is missing", {}, 1e-3, 3600.0, ""),
-            ("min_ground_truth_subscribers", 0, "wait for this many ground-truth "
-             "readers before sample 0", ro, 0, 100, ""),
-            ("min_odometry_subscribers", 1, "wait for this many readers of the measured "
-             "state before sample 0 (the controller, and a recorder that must hold sample 0)",
-             ro, 1, 100, ""),
-            ("start_publishers", ["/rov/reference/window"], "topics that must have "
-             "a publisher before sample 0", ro, None, None, ""),
-            ("stale_wrench_policy", "zero", "wrench over a sample without a wrench stamped "
-             "t_n: zero (a command is valid for its sample only) or hold (the previous one)",
-             ro, None, None, "one of: " + ", ".join(STALE_WRENCH_POLICIES)),
-            ("publish_clock", True, "publish /clock (mission time t_n); required in lockstep",
-             ro, None, None, ""),
-            ("odometry_topic", "/rov/odometry", "measured state (nav_msgs/Odometry)", ro, None,
-             None, ""),
-            ("ground_truth_topic", "/rov/odometry/ground_truth", "true state "
-             "(nav_msgs/Odometry)", ro, None, None, ""),
-            ("wrench_topic", "/rov/wrench", "commanded wrench (geometry_msgs/WrenchStamped)", ro,
-             None, None, ""),
-        ]
-        for name, default, desc, extra, lo, hi, constraints in specs:
-            declare(self, name, default, desc, lo=lo, hi=hi, constraints=constraints, **extra)
-        p = {name: self.get_parameter(name).value for name, *_ in specs}
-        if p["mode"] not in MODES:
-            raise ValueError(f"mode must be one of {MODES}, got {p['mode']!r}")
-        if p["stale_wrench_policy"] not in STALE_WRENCH_POLICIES:
-            raise ValueError(f"stale_wrench_policy must be one of {STALE_WRENCH_POLICIES}, "
-                             f"got {p['stale_wrench_policy']!r}")
-        if p["mode"] == "lockstep" and not p["publish_clock"]:
-            raise ValueError("lockstep mode needs publish_clock = true")
-        check_vector("initial_offset", p["initial_offset"], 6, -1e3, 1e3, "m/rad")
+        """The parameters of PLANT_SIM (rov_adaptive_control.parameters.plant), validated."""
+        p = declare_parameters(self, PLANT_SIM)
         p["start_publishers"] = [t for t in p["start_publishers"] if t]
         return p
 

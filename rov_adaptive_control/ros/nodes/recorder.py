@@ -10,29 +10,19 @@ rosbag2 metadata) once the node is destroyed: Ctrl-C, or the end of `rov-mission
     mcap_recorder --ros-args -p output:=run.mcap
 """
 import time
-from dataclasses import dataclass
 
 from rclpy.node import Node
 
-from rov_adaptive_control.io.recording import McapBag, TopicSelection, validate_tap_settings
+from rov_adaptive_control.io.recording import McapBag, TopicSelection
+from rov_adaptive_control.parameters.taps import MCAP_RECORDER
+from rov_adaptive_control.ros.parameters import declare_parameters, run_node
 from rov_adaptive_control.ros.topic_tap import TopicTap
-from rov_adaptive_control.ros.parameters import declare, declare_tap_parameters, run_node
 
 
-@dataclass(frozen=True)
-class RecorderConfig:
-    """output: the .mcap file; selection: the topics; depth: queue of each subscription
-    (messages); discovery_period_s: how often the graph is searched for new topics, s."""
-    output: str = "rov.mcap"
-    selection: TopicSelection = TopicSelection()
-    depth: int = 1000
-    discovery_period_s: float = 0.2
-
-    def validate(self) -> None:
-        if not self.output.endswith(".mcap"):
-            raise ValueError(f"RecorderConfig.output must end in .mcap, got {self.output!r}")
-        validate_tap_settings("RecorderConfig", self.depth, self.discovery_period_s)
-        self.selection.validate()
+def tap_selection(values: dict) -> TopicSelection:
+    """The TopicSelection of a tap's topic_prefixes and topics (empty names left out)."""
+    return TopicSelection(prefixes=tuple(t for t in values["topic_prefixes"] if t),
+                          topics=tuple(t for t in values["topics"] if t))
 
 
 class RecorderNode(Node):
@@ -40,19 +30,13 @@ class RecorderNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__("mcap_recorder", **kwargs)
-        ro = dict(read_only=True)
-        declare(self, "output", "rov.mcap", "the MCAP file written (rosbag2 layout, one file)",
-                constraints="a path ending in .mcap", **ro)
-        selection, depth, period_s = declare_tap_parameters(self, "record", 1000)
-        self.config = RecorderConfig(output=self.get_parameter("output").value,
-                                     selection=selection, depth=depth,
-                                     discovery_period_s=period_s)
-        self.config.validate()
-        self.bag = McapBag(self.config.output)
+        p = declare_parameters(self, MCAP_RECORDER)
+        self.output = p["output"]
+        self.bag = McapBag(self.output)
         self.last_message_wall_s = time.monotonic()
-        self.tap = TopicTap(self, self.config.selection, self.config.depth,
-                            self.config.discovery_period_s, self.bag.add_topic, self._on_message)
-        self.get_logger().info(f"recording to {self.config.output}")
+        self.tap = TopicTap(self, tap_selection(p), p["depth"], p["discovery_period_s"],
+                            self.bag.add_topic, self._on_message)
+        self.get_logger().info(f"recording to {self.output}")
 
     def _on_message(self, tapped, data, receive_ns, source_ns, sequence) -> None:
         self.bag.write(tapped.topic, data, receive_ns, source_ns or receive_ns, sequence)
@@ -68,7 +52,7 @@ class RecorderNode(Node):
     def destroy_node(self):
         self.bag.close()
         counts = self.bag.counts()
-        self.get_logger().info(f"wrote {self.config.output}: {sum(counts.values())} messages "
+        self.get_logger().info(f"wrote {self.output}: {sum(counts.values())} messages "
                                f"on {len(counts)} topics")
         return super().destroy_node()
 

@@ -27,8 +27,10 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from rov_adaptive_control.ros import conversions as rc
 from rov_adaptive_control.ros.endpoints import publisher, subscription
-from rov_adaptive_control.sim.reference import PATH_NAMES, make_path
-from rov_adaptive_control.ros.parameters import CLOCK_QOS, LATCHED_QOS, RECORD_QOS, declare, run_node
+from rov_adaptive_control.parameters.reference import REFERENCE_PATH
+from rov_adaptive_control.sim.reference import make_path
+from rov_adaptive_control.ros.parameters import (CLOCK_QOS, LATCHED_QOS, RECORD_QOS,
+                                                 declare_parameters, run_node)
 
 
 # At most this many lost /clock samples get their /rov/reference late (a recorder's depth).
@@ -40,43 +42,29 @@ class ReferenceNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__("reference_path", **kwargs)
-        ro = dict(read_only=True)
-        declare(self, "path", "paper_mission", "reference path name", constraints="one of: "
-                + ", ".join(PATH_NAMES), **ro)
-        declare(self, "h_s", 0.05, "sampling period h, s", lo=1e-4, hi=10.0, **ro)
-        declare(self, "window_samples", 10, "samples per reference window (t_n ... "
-                "t_(n+k-1)); at least 3: odometry n finds t_n and t_(n+1) in the window of "
-                "t_(n-1) (in real time /clock t_n follows wrench n)", lo=3, hi=10000, **ro)
-        declare(self, "path_ds_m", 0.5, "spacing of the published nav_msgs/Path, m", lo=1e-3,
-                hi=1e3, **ro)
-        declare(self, "reference_topic", "/rov/reference", "eta_r and v_r (nav_msgs/Odometry)",
-                **ro)
-        declare(self, "window_topic", "/rov/reference/window", "reference window "
-                "(trajectory_msgs/MultiDOFJointTrajectory)", **ro)
-        declare(self, "path_topic", "/rov/reference/path", "whole path (nav_msgs/Path)", **ro)
-        g = lambda name: self.get_parameter(name).value  # noqa: E731
-        self.h_s = g("h_s")
-        self.window_samples = g("window_samples")
-        self.path = make_path(g("path"))
+        p = declare_parameters(self, REFERENCE_PATH)
+        self.h_s = p["h_s"]
+        self.window_samples = p["window_samples"]
+        self.path = make_path(p["path"])
         self._cache = {}
         self._point_cache = {}          # n -> (Transform, Twist) shared by overlapping windows
         self.published = 0
         self.skipped = 0                # /clock samples missed, their references caught up
         self.last_n = None
 
-        self.ref_pub = publisher(self, Odometry, g("reference_topic"), RECORD_QOS)
-        self.window_pub = publisher(self, MultiDOFJointTrajectory, g("window_topic"), RECORD_QOS)
-        self.path_pub = publisher(self, Path, g("path_topic"), LATCHED_QOS)
+        self.ref_pub = publisher(self, Odometry, p["reference_topic"], RECORD_QOS)
+        self.window_pub = publisher(self, MultiDOFJointTrajectory, p["window_topic"], RECORD_QOS)
+        self.path_pub = publisher(self, Path, p["path_topic"], LATCHED_QOS)
         self.path_pub.publish(rc.polyline_to_path(rc.seconds_to_stamp(0.0),
-                                                  self.path.polyline(g("path_ds_m"))))
-        self.follows_clock = bool(g("use_sim_time"))
+                                                  self.path.polyline(p["path_ds_m"])))
+        self.follows_clock = bool(self.get_parameter("use_sim_time").value)
         if self.follows_clock:
             self.clock_sub = subscription(self, Clock, "/clock", self._on_clock, CLOCK_QOS)
             self.timer = None
         else:
             self._tick = 0
             self.timer = self.create_timer(self.h_s, self._on_timer)
-        self.get_logger().info(f"reference_path: {g('path')}, h = {self.h_s} s, window "
+        self.get_logger().info(f"reference_path: {p['path']}, h = {self.h_s} s, window "
                                f"{self.window_samples}, "
                                f"{'following /clock' if self.follows_clock else 'wall timer'}")
 

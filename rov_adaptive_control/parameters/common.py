@@ -1,0 +1,40 @@
+"""Declarations several nodes share: the sampling period, the path and the topic names.
+
+One object per parameter, whichever nodes declare it: `rov-mission --h` hands h_s to every
+node whose NodeParameters holds H_S. The scenario defaults are those of the offline
+simulator's Scenario (sim/scenario.py), so a node and `rov-sim` start from the same numbers.
+"""
+from rov_adaptive_control.parameters.declaration import DOUBLE, STRING, ParameterDeclaration
+from rov_adaptive_control.sim.reference import PATH_NAMES
+from rov_adaptive_control.sim.scenario import Scenario
+
+# The offline simulator's defaults: the source of every scenario parameter's default.
+SCENARIO = Scenario()
+# Upper end of "practically unbounded" ranges.
+BIG = 1e9
+
+H_S = ParameterDeclaration(
+    "h_s", DOUBLE, SCENARIO.h_s, "sampling period h; every node of a mission takes the same "
+    "one, and the stamps of the samples lie on the grid n h", unit="s", bounds=(1e-4, 10.0))
+PATH = ParameterDeclaration(
+    "path", STRING, SCENARIO.path, "reference path: the reference node serves it, the plant "
+    "starts at its eta_r(0) + initial_offset", choices=PATH_NAMES)
+
+
+def topic(name: str, default: str, what: str) -> ParameterDeclaration:
+    """A read-only topic name parameter."""
+    return ParameterDeclaration(name, STRING, default, what)
+
+
+ODOMETRY_TOPIC = topic("odometry_topic", "/rov/odometry", "measured state (nav_msgs/Odometry)")
+WRENCH_TOPIC = topic("wrench_topic", "/rov/wrench",
+                     "commanded wrench (geometry_msgs/WrenchStamped)")
+WINDOW_TOPIC = topic("window_topic", "/rov/reference/window",
+                     "reference window (trajectory_msgs/MultiDOFJointTrajectory)")
+GROUND_TRUTH_TOPIC = topic("ground_truth_topic", "/rov/odometry/ground_truth",
+                           "true state (nav_msgs/Odometry)")
+REFERENCE_TOPIC = topic("reference_topic", "/rov/reference",
+                        "eta_r and v_r (nav_msgs/Odometry)")
+PATH_TOPIC = topic("path_topic", "/rov/reference/path", "whole path (nav_msgs/Path)")
+STATE_TOPIC = topic("state_topic", "/rov/controller/state",
+                    "law internals (diagnostic_msgs/DiagnosticStatus)")

@@ -1,0 +1,119 @@
+"""The parameters of adaptive_controller (ros/nodes/controller.py), and the ControllerConfig
+they make.
+
+Each value is checked here on its own (type, length, range, one of). What ties the values
+together is checked by the core when the node builds the law from them: the gains' symmetry
+and definiteness (control/gains.py), DAC's sampling conditions (42)-(43) at the running h,
+h sigma < 1 (control/robust.py). The one relation of this node's interface is the number of
+gamma values for the design.
+"""
+from rov_adaptive_control.control.config import ControllerConfig
+from rov_adaptive_control.control.gains import DAAC_BLOCKS, DAC_BLOCKS, TAU2_RULES
+from rov_adaptive_control.control.laws import DESIGNS
+from rov_adaptive_control.control.robust import RobustAdaptation
+from rov_adaptive_control.parameters.common import (BIG, H_S, ODOMETRY_TOPIC, STATE_TOPIC,
+                                                    WINDOW_TOPIC, WRENCH_TOPIC)
+from rov_adaptive_control.parameters.declaration import (BOOL, DOUBLE, DOUBLE_ARRAY, INTEGER,
+                                                         STRING, NodeParameters,
+                                                         ParameterDeclaration)
+
+# The offline simulator's defaults: the source of the law parameters' defaults.
+CONFIG = ControllerConfig()
+ROBUST = CONFIG.robust
+GAIN_MAX = 1e9
+LOCK = "lock_safety_limits"
+BLOCKS = {"DAC": DAC_BLOCKS, "DAAC": DAAC_BLOCKS}
+# What a new law is built from at the next sample; tau_max goes with them, so that a new
+# limit also starts at a sample boundary.
+LAW_PARAMETERS = ("design", "K_p", "K_v", "M_lower", "gamma", "tau2_rule", "tau_max",
+                  "projection_bound", "sigma", "dead_zone")
+
+
+def _gamma_fits_the_design(values: dict) -> None:
+    n_blocks = BLOCKS.get(values["design"])
+    count = len(values["gamma"])
+    if n_blocks is not None and count not in (1, n_blocks):
+        raise ValueError(f"gamma must have 1 or {n_blocks} elements for design "
+                         f"{values['design']} (one per estimate block), got {count}")
+
+
+P = ParameterDeclaration
+ADAPTIVE_CONTROLLER = NodeParameters("adaptive_controller", (
+    P(LOCK, BOOL, False, "true: tau_max, the input timeouts and the input ranges are "
+      "read-only for this run (set at start only)"),
+    P("design", STRING, CONFIG.design, "control law: DAC (Design I) or DAAC (Design II); a "
+      "change restarts the estimates", choices=DESIGNS, live=True),
+    H_S,
+    P("K_p", DOUBLE_ARRAY, CONFIG.K_p, "diagonal of K_p; unset = I/h", unit="1/s",
+      bounds=(0.0, GAIN_MAX), lengths=(6,), live=True, rule="DAC: max < 2/h (42)"),
+    P("K_v", DOUBLE_ARRAY, CONFIG.K_v, "diagonal of K_v; unset = M_lower/h",
+      unit="N s/m (x3), N m s/rad (x3)", bounds=(0.0, GAIN_MAX), lengths=(6,), live=True,
+      rule="DAC: (2/h) M_lower - K_v > 0 (43)"),
+    P("M_lower", DOUBLE_ARRAY, [float(v) for v in CONFIG.M_lower], "diagonal of M_lower, the "
+      "lower bound of M (eq. (60))", unit="kg (x3), kg m^2 (x3)", bounds=(0.0, GAIN_MAX),
+      lengths=(6,), live=True, rule="> 0 (positive definite)"),
+    P("gamma", DOUBLE_ARRAY, [float(CONFIG.gamma)], "adaptation gains Gamma_i = gamma_i I: 1 "
+      "element (all blocks) or one per block", unit="dimensionless", bounds=(0.0, GAIN_MAX),
+      live=True, rule=f"1 or {DAC_BLOCKS} elements (DAC), 1 or {DAAC_BLOCKS} (DAAC)"),
+    P("tau2_rule", STRING, CONFIG.tau2_rule, "DAC tau2: paper (eq. (32) root, else (46)) or "
+      "vertex (always (46))", choices=TAU2_RULES, live=True),
+    P("projection_bound", DOUBLE, 0.0 if ROBUST.projection_bound is None else
+      ROBUST.projection_bound, "robust adaptation: radius of ||U_i - U_i(0)||_F per block; "
+      "0 = off", unit="units of the block's entries", bounds=(0.0, BIG), live=True),
+    P("sigma", DOUBLE, ROBUST.sigma, "robust adaptation: leakage rate towards U(0); 0 = off",
+      unit="1/s", bounds=(0.0, BIG), live=True, rule="h sigma < 1"),
+    P("dead_zone", DOUBLE, ROBUST.dead_zone, "robust adaptation: no update while |nu~| (the "
+      "norm of the 6-vector) is below this; 0 = off", unit="m/s and rad/s",
+      bounds=(0.0, BIG), live=True),
+    P("tau_max", DOUBLE_ARRAY, [1e4] * 6, "saturation |tau_i| <= tau_max[i]; the wrench is "
+      "clamped", unit="N (X, Y, Z), N m (K, M, N)", bounds=(0.0, BIG), lengths=(6,),
+      live=True, locked_by=LOCK),
+    P("enforce_sampling_conditions", BOOL, CONFIG.enforce_sampling_conditions, "DAC refuses "
+      "gains that break (42)-(43) for h"),
+    P("input_timeout_samples", INTEGER, 3, "failsafe when the odometry skips more than this "
+      "many samples (mission time)", unit="samples", bounds=(1, 1000000), live=True,
+      locked_by=LOCK),
+    P("reference_timeout_samples", INTEGER, 8, "failsafe when the newest reference window is "
+      "older than this many samples at t_n (mission time); 8 = a 10-sample window less the "
+      "two samples the law needs, so that a reference node lagging within its window is not "
+      "a fault", unit="samples", bounds=(1, 1000000), live=True, locked_by=LOCK),
+    P("odometry_timeout_s", DOUBLE, 2.0, "failsafe when no new odometry sample came for this "
+      "long (wall time, steady clock)", unit="s", bounds=(1e-3, 3600.0), live=True,
+      locked_by=LOCK),
+    P("reference_timeout_s", DOUBLE, 2.0, "failsafe when odometry n waited this long (wall "
+      "time) for the reference at t_n and t_(n+1)", unit="s", bounds=(1e-3, 3600.0),
+      live=True, locked_by=LOCK),
+    P("max_abs_position_m", DOUBLE, 1e7, "odometry / reference positions beyond +-this (NED) "
+      "are refused", unit="m", bounds=(1.0, BIG), live=True, locked_by=LOCK),
+    P("max_abs_velocity", DOUBLE, 1e3, "odometry body velocities and reference rates beyond "
+      "+-this are refused", unit="m/s, rad/s", bounds=(1e-3, BIG), live=True, locked_by=LOCK),
+    P("max_estimate_deviation", DOUBLE, 1e6, "failsafe when an estimate block moved more than "
+      "this (Frobenius) from its initial value: runaway adaptation, whose clamped wrench "
+      "would be bounded but meaningless", unit="units of the block's entries",
+      bounds=(1.0, BIG), live=True, locked_by=LOCK),
+    ODOMETRY_TOPIC,
+    WINDOW_TOPIC,
+    WRENCH_TOPIC,
+    STATE_TOPIC,
+), relations=(_gamma_fits_the_design,))
+
+SAFETY_LIMITS = ADAPTIVE_CONTROLLER.locked_by(LOCK)
+
+
+def _diagonal(values):
+    return None if values is None else list(values)
+
+
+def controller_config(values: dict) -> ControllerConfig:
+    """The ControllerConfig that adaptive_controller's values (by name; the law parameters
+    and enforce_sampling_conditions) describe; rov-sim makes its own with it too.
+    projection_bound 0 is no projection; one gamma is Gamma_i = gamma I for every block."""
+    gamma = list(values["gamma"])
+    bound = values["projection_bound"]
+    return ControllerConfig(
+        design=values["design"], K_p=_diagonal(values["K_p"]), K_v=_diagonal(values["K_v"]),
+        M_lower=tuple(values["M_lower"]), gamma=gamma[0] if len(gamma) == 1 else gamma,
+        tau2_rule=values["tau2_rule"],
+        enforce_sampling_conditions=values["enforce_sampling_conditions"],
+        robust=RobustAdaptation(projection_bound=None if bound == 0.0 else bound,
+                                sigma=values["sigma"], dead_zone=values["dead_zone"]))

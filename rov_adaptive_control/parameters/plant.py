@@ -1,0 +1,68 @@
+"""The parameters of plant_sim (ros/nodes/plant.py), and the Scenario they make."""
+from rov_adaptive_control.parameters.common import (GROUND_TRUTH_TOPIC, H_S, ODOMETRY_TOPIC,
+                                                    PATH, SCENARIO, WINDOW_TOPIC, WRENCH_TOPIC)
+from rov_adaptive_control.parameters.declaration import (BOOL, DOUBLE, DOUBLE_ARRAY, INTEGER,
+                                                         STRING, STRING_ARRAY, NodeParameters,
+                                                         ParameterDeclaration)
+from rov_adaptive_control.sim.scenario import Scenario
+
+MODES = ("lockstep", "realtime")
+STALE_WRENCH_POLICIES = ("zero", "hold")
+
+
+def _lockstep_needs_the_clock(values: dict) -> None:
+    if values["mode"] == "lockstep" and not values["publish_clock"]:
+        raise ValueError("mode = 'lockstep' needs publish_clock = true, got publish_clock = "
+                         "false")
+
+
+P = ParameterDeclaration
+PLANT_SIM = NodeParameters("plant_sim", (
+    P("mode", STRING, MODES[0], "lockstep: advance to t_(n+1) only on the wrench stamped t_n; "
+      "realtime: wall timer at 1/h, ZOH of the latest wrench", choices=MODES,
+      rule="lockstep needs publish_clock"),
+    PATH,
+    P("initial_offset", DOUBLE_ARRAY, list(SCENARIO.initial_offset), "eta(0) - eta_r(0): x, y, "
+      "z, then phi, theta, psi", unit="m (x3), rad (x3)", bounds=(-1e3, 1e3), lengths=(6,)),
+    H_S,
+    P("substeps", INTEGER, SCENARIO.substeps, "RK4 substeps per sample (wrench held over the "
+      "sample)", bounds=(1, 1000)),
+    P("noise", BOOL, SCENARIO.noise, "measurement noise on (Gaussian, the case study's "
+      "sigmas)"),
+    P("noise_scale", DOUBLE, SCENARIO.noise_scale, "factor on the noise sigmas",
+      unit="dimensionless", bounds=(0.0, 100.0)),
+    P("seed", INTEGER, SCENARIO.seed, "seed of numpy.random.default_rng for the noise",
+      bounds=(0, 2**31 - 1)),
+    P("mass_events", BOOL, SCENARIO.mass_events, "apply the payload mass steps of the path "
+      "(Section V)"),
+    P("duration_s", DOUBLE, SCENARIO.duration_s, "run length; the plant stops after "
+      "round(duration_s / h) samples", unit="s", bounds=(1e-3, 1e7)),
+    P("wrench_timeout_s", DOUBLE, 30.0, "lockstep: wall time to wait for the wrench stamped "
+      "t_n before advancing without it (counted)", unit="s", bounds=(1e-3, 3600.0), live=True),
+    P("republish_period_s", DOUBLE, 1.0, "lockstep: re-publish sample n this often (wall "
+      "time) while its wrench is missing", unit="s", bounds=(1e-3, 3600.0), live=True),
+    P("min_ground_truth_subscribers", INTEGER, 0, "wait for this many ground-truth readers "
+      "before sample 0", bounds=(0, 100)),
+    P("min_odometry_subscribers", INTEGER, 1, "wait for this many readers of the measured "
+      "state before sample 0 (the controller, and a recorder that must hold sample 0)",
+      bounds=(1, 100)),
+    P("start_publishers", STRING_ARRAY, [WINDOW_TOPIC.default], "topics that must have a "
+      "publisher before sample 0 (empty names are ignored)"),
+    P("stale_wrench_policy", STRING, STALE_WRENCH_POLICIES[0], "wrench over a sample without "
+      "a wrench stamped t_n: zero (a command is valid for its sample only) or hold (the "
+      "previous one)", choices=STALE_WRENCH_POLICIES),
+    P("publish_clock", BOOL, True, "publish /clock (mission time t_n); required in lockstep"),
+    ODOMETRY_TOPIC,
+    GROUND_TRUTH_TOPIC,
+    WRENCH_TOPIC,
+), relations=(_lockstep_needs_the_clock,))
+
+
+def scenario(values: dict) -> Scenario:
+    """The Scenario that plant_sim's values (validated, by name) describe; the scenario
+    flags of rov-sim make theirs with it too."""
+    return Scenario(path=values["path"], duration_s=values["duration_s"], h_s=values["h_s"],
+                    substeps=values["substeps"], noise=values["noise"],
+                    noise_scale=values["noise_scale"], seed=values["seed"],
+                    mass_events=values["mass_events"],
+                    initial_offset=tuple(values["initial_offset"]))

@@ -1,0 +1,19 @@
+"""The parameters of reference_path (ros/nodes/reference.py)."""
+from rov_adaptive_control.parameters.common import (H_S, PATH, PATH_TOPIC, REFERENCE_TOPIC,
+                                                    WINDOW_TOPIC)
+from rov_adaptive_control.parameters.declaration import (DOUBLE, INTEGER, NodeParameters,
+                                                         ParameterDeclaration)
+
+P = ParameterDeclaration
+REFERENCE_PATH = NodeParameters("reference_path", (
+    PATH,
+    H_S,
+    P("window_samples", INTEGER, 10, "samples per reference window (t_n ... t_(n+k-1)); at "
+      "least 3: odometry n finds t_n and t_(n+1) in the window of t_(n-1) (in real time "
+      "/clock t_n follows wrench n)", unit="samples", bounds=(3, 10000)),
+    P("path_ds_m", DOUBLE, 0.5, "spacing of the published nav_msgs/Path", unit="m",
+      bounds=(1e-3, 1e3)),
+    REFERENCE_TOPIC,
+    WINDOW_TOPIC,
+    PATH_TOPIC,
+))
