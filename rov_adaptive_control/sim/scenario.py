@@ -18,15 +18,16 @@ STEADY_STATE_DELAY_S = 50.0
 class Scenario:
     """What the vehicle is asked to do and under which conditions.
 
-    initial_offset : (6,) eta(0) - eta_r(0), m and rad. noise_scale multiplies the note's
-    sigmas. mass_events : whether the payload steps of Section V happen (at the path's
-    event times).
+    initial_offset : (6,) eta(0) - eta_r(0), m and rad. noise_scale multiplies the case
+    study's sigmas (NoiseParams). mass_events : whether the payload steps of Section V happen
+    (at the path's event times). substeps and noise default to PlantParams' and NoiseParams'.
+    These defaults are also the plant_sim node's (rov_adaptive_control.parameters.plant).
     """
     path: str = "paper_mission"
     duration_s: float = 300.0
     h_s: float = 0.05
-    substeps: int = 10
-    noise: bool = False
+    substeps: int = PlantParams.substeps
+    noise: bool = NoiseParams.enabled
     noise_scale: float = 1.0
     seed: int = 0
     mass_events: bool = True
