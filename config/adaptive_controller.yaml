@@ -1,26 +1,56 @@
 # Parameters of the adaptive_controller node (rov_adaptive_control/ros/nodes/controller.py).
-# K_p and K_v are left unset here: unset means the note's choice scaled to h
-# (K_p = I/h, K_v = M_lower/h); set them (6 floats each) to tune.
+# K_p and K_v are left unset: unset means K_p = I/h, K_v = M_lower/h; set them (6
+# floats each) to tune.
+# Written from the declarations (rov_adaptive_control/parameters/) by
+#   python -m rov_adaptive_control.parameters.param_files config
 adaptive_controller:
   ros__parameters:
     use_sim_time: true
-    design: DAC                # DAC | DAAC
-    h_s: 0.05                  # s (read-only; must match the plant's stamps)
-    M_lower: [60.0, 60.0, 60.0, 5.0, 10.0, 10.0]   # kg (x3), kg m^2 (x3), eq. (60)
-    gamma: [1.0]               # Gamma_i = gamma I for every block (or 15 / 16 values)
-    tau2_rule: paper           # paper | vertex
-    tau_max: [10000.0, 10000.0, 10000.0, 10000.0, 10000.0, 10000.0]   # N (x3), N m (x3)
+    # true: tau_max, the input timeouts and the input ranges are read-only for this run (set at start only); read-only
+    lock_safety_limits: false
+    # control law: DAC (Design I) or DAAC (Design II); a change restarts the estimates; one of: DAC, DAAC
+    design: DAC
+    # sampling period h; every node of a mission takes the same one, and the stamps of the samples lie on the grid n h [s]; [0.0001, 10]; read-only
+    h_s: 0.05
+    # diagonal of K_p; unset = I/h [1/s]; [0, 1000000000] each; 6 elements; DAC: max < 2/h (42)
+    # K_p: unset
+    # diagonal of K_v; unset = M_lower/h [N s/m (x3), N m s/rad (x3)]; [0, 1000000000] each; 6 elements; DAC: (2/h) M_lower - K_v > 0 (43)
+    # K_v: unset
+    # diagonal of M_lower, the lower bound of M (eq. (60)) [kg (x3), kg m^2 (x3)]; [0, 1000000000] each; 6 elements; > 0 (positive definite)
+    M_lower: [60.0, 60.0, 60.0, 5.0, 10.0, 10.0]
+    # adaptation gains Gamma_i = gamma_i I: 1 element (all blocks) or one per block [dimensionless]; [0, 1000000000] each; 1 or 15 elements (DAC), 1 or 16 (DAAC)
+    gamma: [1.0]
+    # DAC tau2: paper (eq. (32) root, else (46)) or vertex (always (46)); one of: paper, vertex
+    tau2_rule: paper
+    # robust adaptation: radius of ||U_i - U_i(0)||_F per block; 0 = off [units of the block's entries]; [0, 1000000000]
+    projection_bound: 0.0
+    # robust adaptation: leakage rate towards U(0); 0 = off [1/s]; [0, 1000000000]; h sigma < 1
+    sigma: 0.0
+    # robust adaptation: no update while |nu~| (the norm of the 6-vector) is below this; 0 = off [m/s and rad/s]; [0, 1000000000]
+    dead_zone: 0.0
+    # saturation |tau_i| <= tau_max[i]; the wrench is clamped [N (X, Y, Z), N m (K, M, N)]; [0, 1000000000] each; 6 elements; read-only when lock_safety_limits is true
+    tau_max: [10000.0, 10000.0, 10000.0, 10000.0, 10000.0, 10000.0]
+    # DAC refuses gains that break (42)-(43) for h; read-only
     enforce_sampling_conditions: true
-    # Robust adaptation (robust_adaptation.py), all off = the paper's law.
-    projection_bound: 0.0      # radius of ||U_i - U_i(0)||_F per block; 0 = off
-    sigma: 0.0                 # leakage towards U(0), 1/s; 0 = off
-    dead_zone: 0.0             # no update while |nu~| < this; 0 = off
-    # Safety layer: failsafe (zero wrench, latched until ~/arm) on stale or runaway data.
-    lock_safety_limits: false  # true: the limits below and tau_max are read-only
-    input_timeout_samples: 3   # odometry gap > 3 samples (mission time)
-    reference_timeout_samples: 8   # newest window older than 8 samples at t_n
-    odometry_timeout_s: 2.0    # wall s without new odometry (dead plant / stopped clock)
-    reference_timeout_s: 2.0   # wall s an odometry waited for its reference
-    max_abs_position_m: 10000000.0   # inputs beyond are refused, m
-    max_abs_velocity: 1000.0   # inputs beyond are refused, m/s and rad/s
-    max_estimate_deviation: 1000000.0  # runaway adaptation trips the failsafe
+    # failsafe when the odometry skips more than this many samples (mission time) [samples]; [1, 1000000]; read-only when lock_safety_limits is true
+    input_timeout_samples: 3
+    # failsafe when the newest reference window is older than this many samples at t_n (mission time); 8 = a 10-sample window less the two samples the law needs, so that a reference node lagging within its window is not a fault [samples]; [1, 1000000]; read-only when lock_safety_limits is true
+    reference_timeout_samples: 8
+    # failsafe when no new odometry sample came for this long (wall time, steady clock) [s]; [0.001, 3600]; read-only when lock_safety_limits is true
+    odometry_timeout_s: 2.0
+    # failsafe when odometry n waited this long (wall time) for the reference at t_n and t_(n+1) [s]; [0.001, 3600]; read-only when lock_safety_limits is true
+    reference_timeout_s: 2.0
+    # odometry / reference positions beyond +-this (NED) are refused [m]; [1, 1000000000]; read-only when lock_safety_limits is true
+    max_abs_position_m: 10000000.0
+    # odometry body velocities and reference rates beyond +-this are refused [m/s, rad/s]; [0.001, 1000000000]; read-only when lock_safety_limits is true
+    max_abs_velocity: 1000.0
+    # failsafe when an estimate block moved more than this (Frobenius) from its initial value: runaway adaptation, whose clamped wrench would be bounded but meaningless [units of the block's entries]; [1, 1000000000]; read-only when lock_safety_limits is true
+    max_estimate_deviation: 1000000.0
+    # measured state (nav_msgs/Odometry); read-only
+    odometry_topic: /rov/odometry
+    # reference window (trajectory_msgs/MultiDOFJointTrajectory); read-only
+    window_topic: /rov/reference/window
+    # commanded wrench (geometry_msgs/WrenchStamped); read-only
+    wrench_topic: /rov/wrench
+    # law internals (diagnostic_msgs/DiagnosticStatus); read-only
+    state_topic: /rov/controller/state

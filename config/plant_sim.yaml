@@ -1,20 +1,47 @@
-# Parameters of the plant_sim node (rov_adaptive_control/ros/nodes/plant.py): the paper mission's plant.
+# Parameters of the plant_sim node (rov_adaptive_control/ros/nodes/plant.py): the paper
+# mission's plant.
 # ros2 run rov_adaptive_control plant_sim --ros-args --params-file config/plant_sim.yaml
+# Written from the declarations (rov_adaptive_control/parameters/) by
+#   python -m rov_adaptive_control.parameters.param_files config
 plant_sim:
   ros__parameters:
-    mode: lockstep             # lockstep | realtime (read-only)
-    path: paper_mission        # initial pose = eta_r(0) + initial_offset
-    initial_offset: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]   # m (x3), rad (x3)
-    h_s: 0.05                  # s
-    substeps: 10               # RK4 substeps per sample
+    # lockstep: advance to t_(n+1) only on the wrench stamped t_n; realtime: wall timer at 1/h, ZOH of the latest wrench; one of: lockstep, realtime; lockstep needs publish_clock; read-only
+    mode: lockstep
+    # reference path: the reference node serves it, the plant starts at its eta_r(0) + initial_offset; one of: paper_mission, helix, lawnmower; read-only
+    path: paper_mission
+    # eta(0) - eta_r(0): x, y, z, then phi, theta, psi [m (x3), rad (x3)]; [-1000, 1000] each; 6 elements; read-only
+    initial_offset: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+    # sampling period h; every node of a mission takes the same one, and the stamps of the samples lie on the grid n h [s]; [0.0001, 10]; read-only
+    h_s: 0.05
+    # RK4 substeps per sample (wrench held over the sample); [1, 1000]; read-only
+    substeps: 10
+    # measurement noise on (Gaussian, the case study's sigmas); read-only
     noise: false
+    # factor on the noise sigmas [dimensionless]; [0, 100]; read-only
     noise_scale: 1.0
+    # seed of numpy.random.default_rng for the noise; [0, 2147483647]; read-only
     seed: 0
+    # apply the payload mass steps of the path (Section V); read-only
     mass_events: true
-    duration_s: 300.0          # s
-    wrench_timeout_s: 30.0     # lockstep: wall s before holding the previous wrench (counted)
-    republish_period_s: 1.0    # lockstep: re-publish sample n while its wrench is missing
+    # run length; the plant stops after round(duration_s / h) samples [s]; [0.001, 10000000]; read-only
+    duration_s: 300.0
+    # lockstep: wall time to wait for the wrench stamped t_n before advancing without it (counted) [s]; [0.001, 3600]
+    wrench_timeout_s: 30.0
+    # lockstep: re-publish sample n this often (wall time) while its wrench is missing [s]; [0.001, 3600]
+    republish_period_s: 1.0
+    # wait for this many ground-truth readers before sample 0; [0, 100]; read-only
     min_ground_truth_subscribers: 0
+    # wait for this many readers of the measured state before sample 0 (the controller, and a recorder that must hold sample 0); [1, 100]; read-only
     min_odometry_subscribers: 1
-    stale_wrench_policy: zero  # zero | hold: thrust over a sample without its wrench
+    # topics that must have a publisher before sample 0 (empty names are ignored); read-only
+    start_publishers: [/rov/reference/window]
+    # wrench over a sample without a wrench stamped t_n: zero (a command is valid for its sample only) or hold (the previous one); one of: zero, hold; read-only
+    stale_wrench_policy: zero
+    # publish /clock (mission time t_n); required in lockstep; read-only
     publish_clock: true
+    # measured state (nav_msgs/Odometry); read-only
+    odometry_topic: /rov/odometry
+    # true state (nav_msgs/Odometry); read-only
+    ground_truth_topic: /rov/odometry/ground_truth
+    # commanded wrench (geometry_msgs/WrenchStamped); read-only
+    wrench_topic: /rov/wrench

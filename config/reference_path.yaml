@@ -1,8 +1,21 @@
 # Parameters of the reference_path node (rov_adaptive_control/ros/nodes/reference.py).
+# use_sim_time true: follow /clock (lock-step); false: a wall timer at 1/h.
+# Written from the declarations (rov_adaptive_control/parameters/) by
+#   python -m rov_adaptive_control.parameters.param_files config
 reference_path:
   ros__parameters:
-    use_sim_time: true         # follow /clock (lock-step); false: wall timer at 1/h
-    path: paper_mission        # paper_mission | helix | lawnmower
-    h_s: 0.05                  # s
-    window_samples: 10         # samples t_n ... t_(n+9) per window
-    path_ds_m: 0.5             # m, spacing of the nav_msgs/Path
+    use_sim_time: true
+    # reference path: the reference node serves it, the plant starts at its eta_r(0) + initial_offset; one of: paper_mission, helix, lawnmower; read-only
+    path: paper_mission
+    # sampling period h; every node of a mission takes the same one, and the stamps of the samples lie on the grid n h [s]; [0.0001, 10]; read-only
+    h_s: 0.05
+    # samples per reference window (t_n ... t_(n+k-1)); at least 3: odometry n finds t_n and t_(n+1) in the window of t_(n-1) (in real time /clock t_n follows wrench n) [samples]; [3, 10000]; read-only
+    window_samples: 10
+    # spacing of the published nav_msgs/Path [m]; [0.001, 1000]; read-only
+    path_ds_m: 0.5
+    # eta_r and v_r (nav_msgs/Odometry); read-only
+    reference_topic: /rov/reference
+    # reference window (trajectory_msgs/MultiDOFJointTrajectory); read-only
+    window_topic: /rov/reference/window
+    # whole path (nav_msgs/Path); read-only
+    path_topic: /rov/reference/path

@@ -3,88 +3,72 @@ import argparse
 import sys
 from pathlib import Path
 
-import numpy as np
-
 from rov_adaptive_control.control.baselines import BASELINE_DESIGNS, BaselineConfig
 from rov_adaptive_control.experiments.cli import add_experiment_commands
-from rov_adaptive_control.control.gains import TAU2_RULES
 from rov_adaptive_control.control.laws import DESIGNS
 from rov_adaptive_control.cli.plot import add_plot_command
 from rov_adaptive_control.io.plots import path_error_figures, run_arrays
-from rov_adaptive_control.sim.reference import PATH_NAMES
-from rov_adaptive_control.control.robust import RobustAdaptation
 from rov_adaptive_control.io.run_files import write_metrics, write_timeseries
+from rov_adaptive_control.parameters.controller import ADAPTIVE_CONTROLLER, controller_config
+from rov_adaptive_control.parameters.declaration import value_text
+from rov_adaptive_control.parameters.flags import HELP_FORMATTER, Flag, add_flags, flag_values
+from rov_adaptive_control.parameters.plant import PLANT_SIM, scenario as plant_scenario
 from rov_adaptive_control.sim.scenario import Scenario
-from rov_adaptive_control.control.config import ControllerConfig
 from rov_adaptive_control.sim.closed_loop import simulate
-from rov_adaptive_control.model.vehicle import PAPER_M_LOWER
 
 # Below this many samples a run finishes before a progress bar is worth drawing.
 PROGRESS_MIN_STEPS = 1000
 
 
-def _vector6(values, name):
-    if values is None:
-        return None
-    if len(values) == 1:
-        return np.full(6, values[0])
-    if len(values) != 6:
-        raise SystemExit(f"--{name} takes 1 or 6 numbers, got {len(values)}")
-    return np.array(values)
+PLANT = PLANT_SIM.__getitem__
+LAW = ADAPTIVE_CONTROLLER.__getitem__
+# The scenario and law options, each the flag of a node parameter: same default, same rule.
+SCENARIO_FLAGS = (
+    Flag(PLANT("path"), "--path"),
+    Flag(PLANT("h_s"), "--h"),
+    Flag(PLANT("duration_s"), "--duration"),
+    Flag(PLANT("substeps"), "--substeps"),
+    Flag(PLANT("noise"), "--noise"),
+    Flag(PLANT("noise_scale"), "--noise-scale"),
+    Flag(PLANT("seed"), "--seed"),
+    Flag(PLANT("mass_events"), "--no-mass-events", switch="negate"),
+    Flag(PLANT("initial_offset"), "--initial-offset",
+         metavar=("X", "Y", "Z", "PHI", "THETA", "PSI")),
+)
+LAW_FLAGS = (
+    Flag(LAW("K_p"), "--Kp", broadcast=True),
+    Flag(LAW("K_v"), "--Kv", broadcast=True),
+    Flag(LAW("M_lower"), "--M-lower"),
+    Flag(LAW("gamma"), "--gamma"),
+    Flag(LAW("tau2_rule"), "--tau2-rule"),
+    Flag(LAW("projection_bound"), "--projection-bound"),
+    Flag(LAW("sigma"), "--sigma"),
+    Flag(LAW("dead_zone"), "--dead-zone"),
+    Flag(LAW("enforce_sampling_conditions"), "--allow-unstable-gains", switch="negate"),
+)
+DESIGN_FLAG = Flag(LAW("design"), "--design", extra_choices=BASELINE_DESIGNS,
+                   extra_help="or a non-adaptive baseline: " + ", ".join(BASELINE_DESIGNS))
 
 
 def _add_scenario_arguments(parser):
-    parser.add_argument("--path", choices=PATH_NAMES, default="paper_mission")
-    parser.add_argument("--h", type=float, default=0.05, help="sampling period h, s")
-    parser.add_argument("--duration", type=float, default=300.0, help="run length, s")
-    parser.add_argument("--substeps", type=int, default=10, help="RK4 substeps per sample")
-    parser.add_argument("--noise", choices=("off", "on"), default="off")
-    parser.add_argument("--noise-scale", type=float, default=1.0,
-                        help="multiplies the note's measurement-noise sigmas")
-    parser.add_argument("--seed", type=int, default=0, help="noise seed")
-    parser.add_argument("--no-mass-events", action="store_true",
-                        help="keep the nominal masses (no pick-up at A', no deposit at B')")
-    parser.add_argument("--initial-offset", type=float, nargs=6, default=[0.0] * 6,
-                        metavar=("X", "Y", "Z", "PHI", "THETA", "PSI"),
-                        help="eta(0) - eta_r(0), m and rad")
-    parser.add_argument("--Kp", type=float, nargs="+", help="K_p diagonal, 1/s (default I/h)")
-    parser.add_argument("--Kv", type=float, nargs="+",
-                        help="K_v diagonal, N s/m and N m s/rad (default M_lower/h)")
-    parser.add_argument("--M-lower", type=float, nargs=6, default=list(PAPER_M_LOWER),
-                        help="lower bound of M, kg and kg m^2 (eq. (60))")
-    parser.add_argument("--gamma", type=float, default=1.0, help="Gamma_i = gamma I")
-    parser.add_argument("--tau2-rule", choices=TAU2_RULES, default="paper")
-    parser.add_argument("--projection-bound", type=float, default=None,
-                        help="robust adaptation: radius of ||U_i - U_i(0)||_F (default off)")
-    parser.add_argument("--sigma", type=float, default=0.0,
-                        help="robust adaptation: leakage towards U(0), 1/s (default 0, off)")
-    parser.add_argument("--dead-zone", type=float, default=0.0,
-                        help="robust adaptation: no update while |nu~| is below this "
-                        "(default 0, off)")
-    parser.add_argument("--allow-unstable-gains", action="store_true",
-                        help="run DAC even when its gains break (42)-(43)")
+    add_flags(parser, SCENARIO_FLAGS + LAW_FLAGS)
     parser.add_argument("--out", type=Path, required=True, help="output folder")
     parser.add_argument("--quiet", action="store_true", help="no progress bar or summary")
 
 
 def scenario_from(args) -> Scenario:
-    return Scenario(path=args.path, duration_s=args.duration, h_s=args.h,
-                    substeps=args.substeps, noise=args.noise == "on",
-                    noise_scale=args.noise_scale, seed=args.seed,
-                    mass_events=not args.no_mass_events,
-                    initial_offset=tuple(args.initial_offset))
+    """The Scenario of the flags (ValueError naming the option of a bad value)."""
+    return plant_scenario(flag_values(SCENARIO_FLAGS, args))
 
 
 def controller_from(args, design: str):
     """The adaptive law's config from the flags, or a baseline's (PID, CT: its own tuning)."""
     if design in BASELINE_DESIGNS:
         return BaselineConfig(design=design)
-    return ControllerConfig(design=design, K_p=_vector6(args.Kp, "Kp"),
-                            K_v=_vector6(args.Kv, "Kv"), M_lower=tuple(args.M_lower),
-                            gamma=args.gamma, tau2_rule=args.tau2_rule,
-                            enforce_sampling_conditions=not args.allow_unstable_gains,
-                            robust=RobustAdaptation(args.projection_bound, args.sigma,
-                                                    args.dead_zone))
+    values = flag_values(LAW_FLAGS, args)
+    values["design"] = LAW("design").validate(design)
+    ADAPTIVE_CONTROLLER.check_relations(values)
+    return controller_config(values)
 
 
 def _run_one(scenario, config, quiet: bool, label: str):
@@ -154,7 +138,8 @@ def command_compare(args) -> int:
                        results["DAC"].mass_event_times_s, prefix="compare_")
     header = (f"# DAC vs DAAC on {scenario.path}\n\nh = {scenario.h_s:g} s, "
               f"{scenario.duration_s:g} s, noise {'on' if scenario.noise else 'off'} "
-              f"(scale {scenario.noise_scale:g}), seed {scenario.seed}, gamma {args.gamma:g}, "
+              f"(scale {scenario.noise_scale:g}), seed {scenario.seed}, gamma "
+              f"{value_text(args.gamma) if len(args.gamma) > 1 else f'{args.gamma[0]:g}'}, "
               f"tau2 rule {args.tau2_rule}.\n\n")
     table = comparison_table({d: r.metrics for d, r in results.items()})
     (args.out / "comparison.md").write_text(header + table)
@@ -169,12 +154,13 @@ def command_compare(args) -> int:
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="rov-sim", description=__doc__)
     commands = parser.add_subparsers(dest="command", required=True)
-    run = commands.add_parser("run", help="one design on one scenario")
-    run.add_argument("--design", choices=DESIGNS + BASELINE_DESIGNS, default="DAC",
-                     help="adaptive law (DAC, DAAC) or non-adaptive baseline (PID, CT)")
+    run = commands.add_parser("run", help="one design on one scenario",
+                              formatter_class=HELP_FORMATTER)
+    DESIGN_FLAG.add_to(run)
     _add_scenario_arguments(run)
     run.set_defaults(handler=command_run)
-    compare = commands.add_parser("compare", help="DAC and DAAC on the same scenario and seed")
+    compare = commands.add_parser("compare", help="DAC and DAAC on the same scenario and seed",
+                                  formatter_class=HELP_FORMATTER)
     _add_scenario_arguments(compare)
     compare.set_defaults(handler=command_compare)
     add_experiment_commands(commands)

@@ -1,149 +1,44 @@
-"""The README's parameter table, generated from what the nodes actually declare.
+"""The README's parameter table, written from the parameter declarations.
 
     python -m rov_adaptive_control.ros.param_table > table.md
 
-Each node class is instantiated in a private rclpy Context while Node.declare_parameter is
-wrapped, so that the table shows the declared defaults (not values a node writes back, such as
-the controller's K_p = I/h) with their descriptors. Parameters rclpy declares on every node
-(use_sim_time, start_type_description_service) are left out. Columns:
-| Node | Parameter | Default | Unit / range |; a read-only parameter is written "name (RO)".
+One row per parameter of every node (rov_adaptive_control.parameters.catalogue.NODES, in that
+order): | Node | Parameter | Default | Unit / range |; a read-only parameter is written
+"name (RO)"; the last column holds the description with the unit, the range and every other
+rule. test/unit/test_parameter_declarations.py checks the README's rows against these, and
+test/ros/test_readme_parameters.py that the nodes declare exactly these parameters.
+Parameters rclpy declares on every node (use_sim_time, start_type_description_service) are
+not listed.
 """
-import contextlib
 import sys
-import tempfile
-from dataclasses import dataclass
-from pathlib import Path
+
+from rov_adaptive_control.parameters.catalogue import NODES
+from rov_adaptive_control.parameters.declaration import value_text
 
 HEADER = "| Node | Parameter | Default | Unit / range |"
+RULE = "|---|---|---|---|"
 RO_MARK = " (RO)"
-UNSET = "unset"
 
 
-@dataclass(frozen=True)
-class DeclaredParameter:
-    """One parameter as declared: node name, parameter name, the default passed to
-    declare_parameter (None when declared by type only, i.e. unset) and its descriptor."""
-    node: str
-    name: str
-    default: object
-    descriptor: object
-
-    @property
-    def read_only(self) -> bool:
-        return bool(self.descriptor.read_only)
-
-
-def format_value(value) -> str:
-    """A default as the table writes it: YAML-like, floats with repr (exact)."""
-    if value is None:
-        return UNSET
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, float):
-        return repr(value)
-    if isinstance(value, (list, tuple)):
-        return "[" + ", ".join(format_value(v) for v in value) + "]"
-    return str(value)
-
-
-def _range_text(descriptor) -> str:
-    if descriptor.integer_range:
-        r = descriptor.integer_range[0]
-        return f"[{r.from_value}, {r.to_value}]"
-    if descriptor.floating_point_range:
-        r = descriptor.floating_point_range[0]
-        return f"[{r.from_value:.12g}, {r.to_value:.12g}]"
-    return ""
-
-
-def unit_range_text(descriptor) -> str:
-    """Description (unit), range, constraints; pipes escaped for markdown."""
-    parts = [descriptor.description, _range_text(descriptor), descriptor.additional_constraints]
+def unit_range_text(declaration) -> str:
+    """Description [unit], range, constraints; pipes escaped for markdown."""
+    parts = [declaration.described(), declaration.bounds_text(), declaration.constraints()]
     return "; ".join(p for p in parts if p).replace("|", "\\|")
 
 
-@contextlib.contextmanager
-def _recording_declarations(calls: list):
-    """Wrap rclpy Node.declare_parameter so that every call appends (node, name, default,
-    descriptor) to calls; restored on exit."""
-    from rclpy.node import Node
-    from rclpy.parameter import Parameter
-
-    original = Node.declare_parameter
-
-    def declare_parameter(self, name, value=None, descriptor=None, ignore_override=False):
-        default = None if isinstance(value, Parameter.Type) else value
-        calls.append((self.get_name(), name, default, descriptor))
-        return original(self, name, value, descriptor, ignore_override)
-
-    Node.declare_parameter = declare_parameter
-    try:
-        yield
-    finally:
-        Node.declare_parameter = original
+def table_rows(nodes=NODES) -> list:
+    """Markdown rows (no header) of every declaration of `nodes`."""
+    return [f"| {node.node} | {d.name}{RO_MARK if d.read_only else ''} | "
+            f"{value_text(d.default)} | {unit_range_text(d)} |"
+            for node in nodes for d in node]
 
 
-def node_classes(scratch_dir: Path) -> list:
-    """(node class, parameter overrides) of every node of the package. The overrides only
-    keep the instances harmless (the recorder's file in scratch_dir, no fixed TCP port)."""
-    from rclpy.parameter import Parameter
-
-    from rov_adaptive_control.ros.nodes.controller import ControllerNode
-    from rov_adaptive_control.ros.nodes.foxglove_bridge import FoxgloveBridgeNode
-    from rov_adaptive_control.ros.nodes.recorder import RecorderNode
-    from rov_adaptive_control.ros.nodes.reference import ReferenceNode
-    from rov_adaptive_control.ros.nodes.plant import PlantNode
-
-    scratch = Path(scratch_dir) / "scratch.mcap"
-    return [(PlantNode, []), (ReferenceNode, []), (ControllerNode, []),
-            (RecorderNode, [Parameter("output", value=str(scratch))]),
-            (FoxgloveBridgeNode, [Parameter("port", value=0)])]
-
-
-def declared_parameters(context) -> list:
-    """[DeclaredParameter] of every node, in declaration order, built in `context` (an
-    initialised rclpy Context)."""
-    from rclpy.node import Node
-
-    builtin = []
-    with _recording_declarations(builtin):
-        Node("param_table_probe", context=context).destroy_node()
-    builtin_names = {name for _node, name, *_ in builtin}
-    out = []
-    with tempfile.TemporaryDirectory(prefix="param_table_") as scratch_dir:
-        for cls, overrides in node_classes(Path(scratch_dir)):
-            calls = []
-            with _recording_declarations(calls):
-                node = cls(context=context, parameter_overrides=overrides)
-            node.destroy_node()
-            out += [DeclaredParameter(n, name, default, descriptor)
-                    for n, name, default, descriptor in calls if name not in builtin_names]
-    return out
-
-
-def table_rows(params) -> list:
-    """Markdown rows (no header) of DeclaredParameters."""
-    return [f"| {p.node} | {p.name}{RO_MARK if p.read_only else ''} | "
-            f"{format_value(p.default)} | {unit_range_text(p.descriptor)} |" for p in params]
-
-
-def markdown_table(params) -> str:
-    return "\n".join([HEADER, "|---|---|---|---|", *table_rows(params)]) + "\n"
+def markdown_table(nodes=NODES) -> str:
+    return "\n".join([HEADER, RULE, *table_rows(nodes)]) + "\n"
 
 
 def main() -> int:
-    import os
-
-    import rclpy
-
-    # The nodes only exist for a moment; keep their DDS traffic on this machine.
-    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-    context = rclpy.Context()
-    rclpy.init(context=context)
-    try:
-        sys.stdout.write(markdown_table(declared_parameters(context)))
-    finally:
-        rclpy.try_shutdown(context=context)
+    sys.stdout.write(markdown_table())
     return 0
 
 

@@ -1,41 +1,153 @@
-"""The README's parameter table (header `| Node | Parameter | Default | Unit / range |`, one
-row per parameter, "name (RO)" for read-only ones) lists exactly the parameters the nodes
-declare, with their read-only flags and defaults. Regenerate the table with
-`python -m rov_adaptive_control.ros.param_table`."""
-import re
+"""The nodes declare exactly the parameters of their declarations
+(rov_adaptive_control.parameters), in order, with the declared defaults and the descriptors
+ros/parameters.py makes of them; so the README's table, written from the declarations
+(ros/param_table.py, checked in test/unit/test_parameter_declarations.py), is what
+`ros2 param describe` shows. A set refused by a declaration answers with the declaration's
+reason and changes nothing; a bad value at start stops the node, naming it."""
+import contextlib
+import math
+import tempfile
 from pathlib import Path
 
-from rov_adaptive_control.ros.param_table import HEADER, RO_MARK, declared_parameters, format_value
+import pytest
+from rclpy.node import Node
+from rclpy.parameter import Parameter
 
-README = Path(__file__).resolve().parents[2] / "README.md"
-
-
-def readme_table() -> dict:
-    """{(node, parameter): (read_only, default cell)} of the README's table, read now (the
-    README is edited by hand)."""
-    lines = README.read_text().splitlines()
-    assert HEADER in lines, f"{README} has no table with the header {HEADER}"
-    rows = {}
-    for line in lines[lines.index(HEADER) + 2:]:
-        if not line.startswith("|"):
-            break
-        # split on pipes not escaped as \| (descriptions mention |tau_i|)
-        cells = [c.strip() for c in re.split(r"(?<!\\)\|", line.strip())[1:-1]]
-        assert len(cells) == 4, f"README parameter row without 4 cells: {line!r}"
-        node, param, default, _unit = cells
-        read_only = param.endswith(RO_MARK.strip())
-        name = param[:-len(RO_MARK)] if read_only else param
-        assert (node, name) not in rows, f"README lists {node} {name} twice"
-        rows[(node, name)] = (read_only, default)
-    return rows
+from rov_adaptive_control.parameters.catalogue import node_parameters
+from rov_adaptive_control.parameters.controller import ADAPTIVE_CONTROLLER
+from rov_adaptive_control.parameters.declaration import (DOUBLE_ARRAY, NodeParameters,
+                                                         ParameterDeclaration)
+from rov_adaptive_control.ros.parameters import REFUSED, declare_parameters, descriptor
 
 
-def test_readme_parameter_table_matches_the_declarations(ros_context):
-    declared = {(p.node, p.name): (p.read_only, format_value(p.default))
-                for p in declared_parameters(ros_context)}
-    documented = readme_table()
-    assert sorted(set(declared) - set(documented)) == [], "declared but not in the README"
-    assert sorted(set(documented) - set(declared)) == [], "in the README but not declared"
-    wrong = {key: {"README": documented[key], "declared": declared[key]}
-             for key in declared if documented[key] != declared[key]}
-    assert wrong == {}, "(read-only, default) differ"
+@contextlib.contextmanager
+def recorded_declarations(calls: list):
+    """Node.declare_parameter wrapped so that each call appends (node, name, default,
+    descriptor); restored on exit."""
+    original = Node.declare_parameter
+
+    def declare_parameter(self, name, value=None, descriptor=None, ignore_override=False):
+        default = None if isinstance(value, Parameter.Type) else value
+        calls.append((self.get_name(), name, default, descriptor))
+        return original(self, name, value, descriptor, ignore_override)
+
+    Node.declare_parameter = declare_parameter
+    try:
+        yield
+    finally:
+        Node.declare_parameter = original
+
+
+def node_classes(scratch: Path) -> list:
+    """(node class, overrides) of every node; the overrides keep the instances harmless."""
+    from rov_adaptive_control.ros.nodes.controller import ControllerNode
+    from rov_adaptive_control.ros.nodes.fault_relay import FaultRelay
+    from rov_adaptive_control.ros.nodes.foxglove_bridge import FoxgloveBridgeNode
+    from rov_adaptive_control.ros.nodes.plant import PlantNode
+    from rov_adaptive_control.ros.nodes.recorder import RecorderNode
+    from rov_adaptive_control.ros.nodes.reference import ReferenceNode
+
+    return [(PlantNode, {}), (ReferenceNode, {}), (ControllerNode, {}), (FaultRelay, {}),
+            (RecorderNode, {"output": str(scratch / "scratch.mcap")}),
+            (FoxgloveBridgeNode, {"port": 0})]
+
+
+def fields(d):
+    return (d.description, d.read_only, d.additional_constraints,
+            [(r.from_value, r.to_value) for r in d.floating_point_range],
+            [(r.from_value, r.to_value) for r in d.integer_range])
+
+
+@pytest.mark.timeout(120)
+def test_every_node_declares_exactly_its_declarations(ros_context):
+    builtin = []
+    with recorded_declarations(builtin):
+        Node("probe", context=ros_context).destroy_node()
+    builtin_names = {name for _node, name, *_ in builtin}
+    with tempfile.TemporaryDirectory(prefix="declared_") as scratch:
+        for cls, overrides in node_classes(Path(scratch)):
+            calls = []
+            with recorded_declarations(calls):
+                node = cls(context=ros_context, parameter_overrides=[
+                    Parameter(k, value=v) for k, v in overrides.items()])
+            node.destroy_node()
+            calls = [c for c in calls if c[1] not in builtin_names]
+            declared = node_parameters(calls[0][0])
+            assert [name for _, name, *_ in calls] == list(declared.names())
+            for (_node, name, default, desc), d in zip(calls, declared):
+                assert default == d.default, name
+                assert fields(desc) == fields(descriptor(d)), name
+
+
+@pytest.mark.timeout(120)
+def test_lock_safety_limits_locks_what_the_declarations_say(ros_context):
+    from rov_adaptive_control.ros.nodes.controller import ControllerNode
+
+    node = ControllerNode(context=ros_context, parameter_overrides=[
+        Parameter("lock_safety_limits", value=True)])
+    try:
+        locked = {d.name for d in ADAPTIVE_CONTROLLER if d.locked_by}
+        for d in ADAPTIVE_CONTROLLER:
+            described = node.describe_parameter(d.name)
+            assert described.read_only == (d.read_only or d.name in locked), d.name
+    finally:
+        node.destroy_node()
+
+
+PROBE = NodeParameters("probe", (
+    ParameterDeclaration("gains", DOUBLE_ARRAY, [1.0, 2.0, 3.0], "a live array",
+                         unit="1/s", bounds=(0.0, 10.0), lengths=(3,), live=True),
+))
+
+
+@pytest.mark.timeout(120)
+def test_a_refused_set_answers_with_the_declarations_reason_and_changes_nothing(ros_context):
+    node = Node("probe", context=ros_context)
+    try:
+        declare_parameters(node, PROBE)
+        for bad in ([1.0, 20.0, 3.0], [1.0, math.nan, 3.0], [1.0, 2.0]):
+            with pytest.raises(ValueError) as expected:
+                PROBE["gains"].validate(bad)
+            result = node.set_parameters([Parameter("gains", value=bad)])[0]
+            assert not result.successful
+            assert result.reason == f"{REFUSED}: {expected.value}"
+            assert list(node.get_parameter("gains").value) == [1.0, 2.0, 3.0]
+        assert node.set_parameters([Parameter("gains", value=[4.0, 5.0, 6.0])])[0].successful
+        assert list(node.get_parameter("gains").value) == [4.0, 5.0, 6.0]
+    finally:
+        node.destroy_node()
+
+
+@pytest.mark.timeout(120)
+def test_the_controller_refuses_with_the_declaration_or_the_core_reason(ros_context):
+    from rov_adaptive_control.ros.nodes.controller import ControllerNode
+
+    node = ControllerNode(context=ros_context)
+    try:
+        bad = [1e3] * 5
+        with pytest.raises(ValueError) as expected:
+            ADAPTIVE_CONTROLLER["tau_max"].validate(bad)
+        result = node.set_parameters([Parameter("tau_max", value=bad)])[0]
+        assert not result.successful and result.reason == f"{REFUSED}: {expected.value}"
+        # M_lower > 0 is the core's rule (positive definite), said once, by the core
+        result = node.set_parameters([Parameter("M_lower", value=[60.0] * 5 + [0.0])])[0]
+        assert not result.successful and "M_lower must be positive definite" in result.reason
+        assert list(node.get_parameter("M_lower").value) == ADAPTIVE_CONTROLLER[
+            "M_lower"].default
+        assert node._pending is None
+    finally:
+        node.destroy_node()
+
+
+@pytest.mark.timeout(120)
+@pytest.mark.parametrize("overrides, message", [
+    ({"initial_offset": [0.0] * 5}, "initial_offset must have 6 elements"),
+    ({"publish_clock": False}, "lockstep' needs publish_clock = true"),
+    ({"stale_wrench_policy": "coast"}, "stale_wrench_policy must be one of"),
+])
+def test_a_bad_value_at_start_stops_the_node_naming_it(ros_context, overrides, message):
+    from rov_adaptive_control.ros.nodes.plant import PlantNode
+
+    with pytest.raises(ValueError, match=message):
+        PlantNode(context=ros_context, parameter_overrides=[
+            Parameter(k, value=v) for k, v in overrides.items()])

@@ -1,4 +1,5 @@
-"""rov-mission: exit codes and messages, a killed node, Ctrl-C, no process left behind."""
+"""rov-mission: exit codes and messages, a killed node, Ctrl-C, no process left behind; h
+handed to every node, the monitor's K_p read from the controller's parameters."""
 import json
 import os
 import queue
@@ -9,9 +10,13 @@ import threading
 
 import pytest
 
-from rov_adaptive_control.sim.scenario import Scenario
+import numpy as np
+
+from rov_adaptive_control.sim.scenario import Scenario, steady_state_start_s
 from rov_adaptive_control.control.config import ControllerConfig
-from rov_adaptive_control.sim.closed_loop import simulate
+from rov_adaptive_control.sim.closed_loop import simulate, true_state_errors
+from rov_adaptive_control.sim.metrics import error_norms, summarize
+from rov_adaptive_control.sim.reference import make_path
 
 CHILDREN = ("plant_sim", "reference_path", "adaptive_controller")
 
@@ -101,3 +106,28 @@ def test_bad_arguments_exit_2(tmp_path):
                              "--out", str(tmp_path)], capture_output=True, text=True,
                             timeout=60)
     assert result.returncode == 2 and "--h" in result.stderr
+
+
+@pytest.mark.timeout(200)
+def test_h_reaches_every_node_and_the_monitor_reads_K_p_from_the_controller(run_mission):
+    """--h 0.1 and a K_p override: the nodes' run is simulate() with that h and K_p, and the
+    monitor's nu~ uses the K_p the controller holds (with the default I/h instead, the
+    metric would differ)."""
+    K_p = [5.0] * 6
+    proc, out = run_mission("--h", "0.1", "--duration", "10", "--quiet", "--param",
+                            "adaptive_controller:K_p:=[" + ",".join(map(str, K_p)) + "]")
+    _, stderr = proc.communicate(timeout=180)
+    assert proc.returncode == 0, stderr
+    metrics = json.loads((out / "metrics.json").read_text())
+    scenario = Scenario(duration_s=10.0, h_s=0.1)
+    result = simulate(scenario, ControllerConfig("DAC", K_p=K_p).build(scenario.h_s))
+    assert metrics["h_s"] == 0.1 and metrics["steps"] == result.metrics["steps"] == 100
+    for key in ("rms_pos_m", "rms_nu_err", "max_nu_err", "rms_nu_vr_err"):
+        assert metrics[key] == pytest.approx(result.metrics[key], rel=1e-9), key
+    # the same run judged with K_p = I/h
+    refs = make_path(scenario.path).sample_many(result.t_s)
+    _, nu_err, _ = true_state_errors(result.eta, result.nu, refs.eta_r, refs.eta_r_dot,
+                                     np.eye(6) / scenario.h_s)
+    wrong = summarize(result.t_s, error_norms(result.eta_err, nu_err, result.nu - result.v_r),
+                      steady_state_start_s(scenario, make_path(scenario.path)))
+    assert metrics["rms_nu_err"] != pytest.approx(wrong["rms_nu_err"], rel=1e-6)

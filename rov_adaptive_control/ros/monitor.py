@@ -1,0 +1,255 @@
+"""The mission monitor of `rov-mission`: the metrics of simulate() from the running nodes.
+
+It records, by sample n, the ground truth, the reference (/rov/reference), the wrench and the
+controller state, and turns them into the metrics simulate() computes (true states at t_n,
+sim/metrics.py). nu~ needs the controller's K_p: the monitor reads it through the
+controller's standard parameter services (get_parameters) before it takes sample 0, and
+follows /parameter_events: a K_p set while the mission runs counts from the next sample the
+monitor takes (the controller applies it at its next sample; the two are at most a few
+samples apart). Of the controller state it uses the sample, tau and the tau2 branch.
+"""
+import time
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from geometry_msgs.msg import WrenchStamped
+from nav_msgs.msg import Odometry
+from rcl_interfaces.msg import ParameterEvent
+from rclpy.node import Node
+from rclpy.parameter import parameter_value_to_python
+from rclpy.parameter_client import AsyncParameterClient
+
+from rov_adaptive_control.control.tracking import tracking_errors
+from rov_adaptive_control.parameters.common import (GROUND_TRUTH_TOPIC, REFERENCE_TOPIC,
+                                                    STATE_TOPIC, WRENCH_TOPIC)
+from rov_adaptive_control.parameters.controller import ADAPTIVE_CONTROLLER
+from rov_adaptive_control.ros import conversions as rc
+from rov_adaptive_control.ros.endpoints import subscription
+from rov_adaptive_control.ros.parameters import RECORD_QOS
+from rov_adaptive_control.sim.metrics import error_norms, is_bounded, summarize
+from rov_adaptive_control.sim.reference import make_path
+from rov_adaptive_control.sim.scenario import steady_state_start_s
+
+# Give up on an unanswered sample this long (wall) after the plant finished.
+STRAGGLER_WAIT_S = 5.0
+# Real time: give up on an unanswered sample once the controller answered this many later.
+UNANSWERED_LEAD_SAMPLES = 20
+START_CHECK_PERIOD_S = 0.02
+
+
+class MissionMonitor(Node):
+    """Records the streams of one mission by sample n and computes its metrics.
+
+    scenario : the Scenario rov-mission handed to the nodes; design : the controller's
+    design; mode : the plant's mode ("lockstep" or "realtime"); controller : the name of the
+    controller node (its parameters give K_p). kwargs go to rclpy.node.Node (context).
+    """
+
+    def __init__(self, scenario, design: str, mode: str,
+                 controller: str = ADAPTIVE_CONTROLLER.node, **kwargs):
+        super().__init__("mission_monitor", **kwargs)
+        self.scenario = scenario
+        self.design = design
+        self.mode = mode
+        self.h_s = scenario.h_s
+        self.ss_start_s = steady_state_start_s(scenario, make_path(scenario.path))
+        self.truth, self.refs, self.wrench, self.state = {}, {}, {}, {}
+        self.final = None
+        self.final_wall_s = None
+        self.last_state = None
+        self.diverged_at = None
+        self.rows = {k: [] for k in ("eta_err", "nu_err", "nu_vr")}
+        self.branches = []
+        self.k = 0
+        self.wall_start = time.perf_counter()
+        self.wall_first = None
+        self.K_p = None                 # (6, 6) 1/s, the controller's, from its parameter
+        self._K_p_next = None           # a K_p set during the run, from the next sample on
+        namespace = self.get_namespace().rstrip("/")
+        self._controller = f"{namespace}/{controller}"
+        self._parameters = AsyncParameterClient(self, controller)
+        self._gains_request = None
+        self.streams = [subscription(self, msg_type, topic.default, callback, RECORD_QOS)
+                        for msg_type, topic, callback in (
+                            (Odometry, REFERENCE_TOPIC, self._on_reference),
+                            (WrenchStamped, WRENCH_TOPIC, self._on_wrench),
+                            (DiagnosticStatus, STATE_TOPIC, self._on_state))]
+        subscription(self, DiagnosticArray, "/diagnostics", self._on_diag, 50)
+        subscription(self, ParameterEvent, "/parameter_events", self._on_parameter_event, 100)
+        # The plant starts when this node reads its ground truth. That reader comes only
+        # once the controller's K_p is known and the others have matched their writers, so
+        # that none of them joins so late (at ~400 samples/s in lock-step) that sample 0 has
+        # left the writer's history.
+        self.start_timer = self.create_timer(START_CHECK_PERIOD_S, self._start_when_ready)
+
+    # --- start ----------------------------------------------------------------------------
+    def _start_when_ready(self):
+        if self.K_p is None:
+            self._request_gains()
+        elif all(s.get_publisher_count() > 0 for s in self.streams):
+            subscription(self, Odometry, GROUND_TRUTH_TOPIC.default, self._on_truth,
+                         RECORD_QOS)
+            self.destroy_timer(self.start_timer)
+
+    def _request_gains(self):
+        if self._gains_request is None and self._parameters.services_are_ready():
+            self._gains_request = self._parameters.get_parameters(["K_p"])
+            self._gains_request.add_done_callback(self._on_gains)
+
+    def _on_gains(self, future):
+        response = future.result()
+        value = None if response is None or not response.values else \
+            parameter_value_to_python(response.values[0])
+        if value is None:               # not filled in yet: ask again at the next check
+            self._gains_request = None
+            return
+        self.K_p = np.diag(np.asarray(value, dtype=float))
+
+    def _on_parameter_event(self, msg: ParameterEvent):
+        if msg.node != self._controller:
+            return
+        for p in list(msg.new_parameters) + list(msg.changed_parameters):
+            if p.name == "K_p":
+                value = parameter_value_to_python(p.value)
+                if value is not None:
+                    self._K_p_next = np.diag(np.asarray(value, dtype=float))
+
+    # --- streams --------------------------------------------------------------------------
+    def _on_truth(self, msg):
+        n = rc.sample_index(msg.header.stamp, self.h_s)
+        if self.wall_first is None:
+            self.wall_first = time.perf_counter()
+        self.truth[n] = rc.odometry_to_state(msg)
+        self._process()
+
+    def _on_reference(self, msg):
+        n, sample = rc.odometry_to_reference(msg, self.h_s)
+        self.refs[n] = sample
+        self._process()
+
+    def _on_wrench(self, msg):
+        n = rc.sample_index(msg.header.stamp, self.h_s)
+        # After the last sample the controller's failsafe keeps publishing a zero wrench
+        # stamped t_steps (the plant went quiet): not a sample of the run.
+        if n < self.scenario.steps:
+            self.wrench[n] = rc.wrench_to_tau(msg)
+
+    def _on_state(self, msg):
+        values = rc.status_values(msg)
+        self.state[int(values["sample"])] = values
+        self._process()
+
+    def _on_diag(self, msg):
+        for st in msg.status:
+            if st.name == "plant_sim":
+                values = rc.status_values(st)
+                if values.get("finished") == "True" and self.final is None:
+                    self.final = values
+                    self.final_wall_s = time.monotonic()
+                    self._process()
+
+    def _process(self):
+        while self.diverged_at is None and self.k in self.truth and self.k in self.refs:
+            k = self.k
+            eta, nu = self.truth[k]
+            values = self.state.get(k)
+            if values is None:
+                # A sample can stay unanswered (real-time mode, or a lock-step timeout): go
+                # on, with the wrench last seen, once later samples (real-time) or a while
+                # after the end show that it will not come.
+                last = self.last_state or (self.state[min(self.state)] if self.state else None)
+                late = (self.mode == "realtime" and bool(self.state)
+                        and max(self.state) > k + UNANSWERED_LEAD_SAMPLES) or (
+                    self.final is not None
+                    and time.monotonic() - self.final_wall_s > STRAGGLER_WAIT_S)
+                if last is None or not late:
+                    break
+                values = dict(last, tau2_branch="unanswered")
+            if self._K_p_next is not None:
+                self.K_p, self._K_p_next = self._K_p_next, None
+            self.last_state = values
+            # only the errors at t_n are used (not the prediction to t_(n+1))
+            err = tracking_errors(eta, nu, self.refs[k], self.refs[k], self.K_p, self.h_s)
+            tau = rc.status_vector(values, "tau", 6)
+            if not (is_bounded(err.eta_err, err.nu_err) and np.all(np.isfinite(tau))):
+                self.diverged_at = k * self.h_s
+                break
+            self.rows["eta_err"].append(err.eta_err)
+            self.rows["nu_err"].append(err.nu_err)
+            self.rows["nu_vr"].append(nu - self.refs[k].v_r)
+            self.branches.append(values["tau2_branch"])
+            for d in (self.truth, self.state):
+                d.pop(k, None)
+            self.refs.pop(k, None)
+            self.k += 1
+
+    # --- progress and results -------------------------------------------------------------
+    def complete(self) -> bool:
+        if self.diverged_at is not None:
+            return True
+        if self.final is None:
+            return False
+        self._process()   # a missing sample may be given up now
+        if self.k < int(self.final["steps"]):
+            return False
+        # every wrench recorded, or (a real-time run with unanswered samples) a while after
+        # the end for stragglers
+        return len(self.wrench) >= int(self.final["steps"]) \
+            or time.monotonic() - self.final_wall_s > STRAGGLER_WAIT_S
+
+    def sim_time_s(self) -> float:
+        return self.k * self.h_s
+
+    def held_line(self) -> str:
+        """What the monitor holds beyond sample k, by stream: why k does not advance."""
+        held = {"ground truth": self.truth, "reference": self.refs,
+                "controller state": self.state, "wrench": self.wrench}
+        parts = [f"{name} {len(d)} (from {min(d)})" if d else f"{name} none"
+                 for name, d in held.items()]
+        final = "plant finished" if self.final is not None else "no final plant status"
+        gains = "" if self.K_p is not None else \
+            f"; K_p not read yet from {self._controller}'s parameters"
+        return f"sample {self.k} waits; held: {', '.join(parts)}; {final}{gains}"
+
+    def _norms(self):
+        arr = {k: np.array(v).reshape(-1, 6) for k, v in self.rows.items()}
+        return error_norms(arr["eta_err"], arr["nu_err"], arr["nu_vr"])
+
+    def progress_line(self) -> str:
+        if self.k == 0:
+            return "rov-mission: waiting for the nodes (sample 0)"
+        s = summarize(np.arange(self.k) * self.h_s, self._norms(), self.ss_start_s)
+        return (f"t = {self.k * self.h_s:8.2f} s / {self.scenario.duration_s:g} s   "
+                f"rms |pos err| {s['rms_pos_m']:.4g} m   rms |att err| "
+                f"{s['rms_att_rad']:.4g} rad   rms |nu err| {s['rms_nu_err']:.4g}")
+
+    def metrics(self) -> dict:
+        """The metrics of the samples taken, with the keys of simulate(...).metrics."""
+        t = np.arange(self.k) * self.h_s
+        wall = time.perf_counter() - (self.wall_first or self.wall_start)
+        return {
+            "design": self.design,
+            "path": self.scenario.path,
+            "h_s": self.h_s,
+            "duration_s": self.scenario.duration_s,
+            "seed": self.scenario.seed,
+            "noise": "on" if self.scenario.noise else "off",
+            "noise_scale": self.scenario.noise_scale,
+            "mass_events": self.scenario.mass_events,
+            "bounded": self.diverged_at is None,
+            "diverged_at_s": self.diverged_at,
+            "ss_start_s": self.ss_start_s,
+            **summarize(t, self._norms(), self.ss_start_s),
+            "steps": self.k,
+            "wall_time_s": wall,
+            "real_time_factor": (self.k * self.h_s / wall) if wall > 0 else float("inf"),
+            "tau2_branch_counts": {b: self.branches.count(b)
+                                   for b in sorted(set(self.branches))},
+        }
+
+    def write_wrench_csv(self, path) -> None:
+        """n, t_s and tau X..N of every wrench recorded, as published."""
+        ns = sorted(self.wrench)
+        rows = np.array([[n, n * self.h_s, *self.wrench[n]] for n in ns]).reshape(-1, 8)
+        np.savetxt(path, rows, fmt="%.17g", delimiter=",",
+                   header="n,t_s,X_N,Y_N,Z_N,K_Nm,M_Nm,N_Nm", comments="")
