@@ -87,9 +87,9 @@ WINDOW_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
 # Odometry samples kept while they wait for their reference (oldest dropped, counted stale).
 MAX_PENDING = 100
 # What a set rebuilds the law from (at the next sample); SAFETY_LIMITS: what
-# lock_safety_limits makes read-only. Both from the declarations.
+# lock_safety_limits makes read-only (imported here for the node's users). Both from the
+# declarations.
 LIVE_PARAMETERS = LAW_PARAMETERS
-__all__ = ["ControllerNode", "LIVE_PARAMETERS", "SAFETY_LIMITS", "main"]
 REFUSAL_KINDS = ("stamp", "non_finite", "quaternion", "frame", "range", "structure")
 TAU2_BRANCHES = ("root", "real_part", "vertex", "none")
 DIAGNOSTICS_PERIOD_S = 1.0
