@@ -137,15 +137,6 @@ class TopicSelection:
         return topic in self.topics or any(topic.startswith(p) for p in self.prefixes)
 
 
-def validate_tap_settings(owner: str, depth: int, discovery_period_s: float) -> None:
-    """The queue depth and discovery period every tap (recorder, bridge) shares."""
-    if not 1 <= depth <= 100000:
-        raise ValueError(f"{owner}.depth must be in [1, 100000], got {depth!r}")
-    if not 1e-3 <= discovery_period_s <= 60.0:
-        raise ValueError(f"{owner}.discovery_period_s must be in [0.001, 60] s, got "
-                         f"{discovery_period_s!r}")
-
-
 @dataclass(frozen=True)
 class TappedTopic:
     """A topic a tap subscribed to: name, type "pkg/msg/Type", the ros2msg definition, the
