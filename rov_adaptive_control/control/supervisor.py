@@ -1,0 +1,495 @@
+"""The safety supervisor: the rules between the controller's inputs, its law and its wrench.
+
+It owns the law and everything that decides whether, when and with what the law is stepped,
+in plain Python types: sample indices n (t_n = n h), wall-clock seconds of a steady clock
+passed in by the caller (the supervisor reads no clock: tests drive time), numpy arrays in
+the core's frames (eta NED, nu and tau body FRD). The ROS node `adaptive_controller`
+converts its messages and calls it; the offline simulator (sim/closed_loop.py) steps the law
+through `Supervisor.step`, so that an offline run saturates exactly as the node does.
+
+Sample rule: odometry n is answered once the supervisor holds it AND the references at t_n
+and t_(n+1) (from any window offered); waiting samples are answered in order of n. A repeat
+of the last answered sample gets the same answer again (the law steps once per sample);
+older samples are stale (dropped, counted), so no adaptation step runs with dt <= 0. When
+the previous stepped sample is not n - 1 the law's p_bar history is dropped
+(law.forget_history: no update across the gap, the estimates are frozen over it).
+
+Failsafe (latched): it trips when the odometry skips more than input_timeout_samples
+samples, when the newest reference window is older than reference_timeout_samples samples
+at t_n, when no new odometry came for odometry_timeout_s or an odometry waited
+reference_timeout_s for its reference (wall seconds, from the first answer on), when the law
+fails or gives a non-finite wrench or estimates, when an estimate block moved more than
+max_estimate_deviation from its initial value, or when the clock jumps back (which also
+restarts the law from its initial estimates and forgets every sample). While tripped every
+answer is a zero wrench, and `tick` adds a zero "stop" wrench stamped with the next sample
+for plants that hold the latest wrench. Only `arm` resumes control, and only while the
+odometry and the reference are fresh; arming drops the p_bar history.
+
+Saturation: each component of the law's wrench is clamped to +-tau_max; the clamped wrench
+is what p_bar takes as tau_(n-1) at the next step (law.set_applied_tau). Inputs beyond
++-max_abs_position_m / max_abs_velocity are refused (counted per rule, as the caller's own
+refusals reported through `refuse`). A step (law and rules) longer than h, timed by the
+caller's `timer`, is an overrun. Why these rules: docs/equations.md, section 7
+(safety-relevant choices beyond the bare law).
+
+Where further rules go: those on the inputs (which stamps to trust, how many samples to
+hold, how often to answer a repeat) in offer_odometry / offer_references / clock, those on
+the law's output in step, those on wall time in tick and arm.
+"""
+import math
+from operator import le
+from typing import Callable, NamedTuple, Optional
+
+import numpy as np
+
+from rov_adaptive_control.control.safety_limits import SafetyLimits
+from rov_adaptive_control.model.kinematics import GimbalLockError
+
+# Health levels, numbered as diagnostic_msgs/DiagnosticStatus numbers them.
+OK, WARN, ERROR = 0, 1, 2
+# Kinds of answer. CONTROL: the law stepped; REPEAT: the cached answer of a repeated sample;
+# FAILSAFE: zero, as the answer of sample n; STOP: zero stamped with the next sample while
+# nothing waits, not an answer (that sample is still taken when it comes).
+CONTROL, REPEAT, FAILSAFE, STOP = "control", "repeat", "failsafe", "stop"
+# Why an input was refused; the counters are refused_<kind>.
+REFUSAL_KINDS = ("stamp", "non_finite", "quaternion", "frame", "range", "structure")
+TAU2_BRANCHES = ("root", "real_part", "vertex", "none")
+# Odometry samples kept while they wait for their reference (oldest dropped, counted stale).
+MAX_PENDING = 100
+# WARN when an estimate block moved this far (Frobenius) from its initial value: a sign of
+# drift (the paper's gains with noise: DAAC's blocks grow past 1e3 before it diverges).
+ESTIMATE_WARN_NORM = 1e3
+# Relative margin of the one-product bound on the estimate deviation
+# (_estimates_surely_within).
+_BOUND_MARGIN = 1.0 - 1e-9
+LAW_FAILURES = (GimbalLockError, ValueError, FloatingPointError)
+
+
+class Answer(NamedTuple):
+    """What goes out for sample n: tau (6,) N and N m, FRD, as applied (clamped); kind
+    (CONTROL, REPEAT, FAILSAFE, STOP); saturated: tau is the clamped law's wrench; step: the
+    law's StepDiagnostics of that step (CONTROL only, else None)."""
+    n: int
+    tau: np.ndarray
+    kind: str
+    saturated: bool = False
+    step: object = None
+
+
+def _no_event(kind: str, message: str) -> None:
+    pass
+
+
+class Supervisor:
+    """The safety rules around one law (see the module docstring).
+
+    law : an AdaptiveLaw (or a baseline: n_blocks = 0, no estimates, no p_bar history).
+    h_s : sampling period h, s. limits : SafetyLimits (validated).
+    wait_for_clock : answer nothing before the first `clock` (simulated time).
+    timer : optional callable() -> s of a monotonic clock, for the overrun check; None = no
+        check (offline, where the step's wall time means nothing).
+    on_event : optional callable(kind, message) told of "failsafe" (a trip, message = the
+        reason), "rearmed", "refused", "overrun" and "clock_jump" (before its trip).
+    before_step : optional callable() run at the start of every law step (the node applies
+        parameter sets there: it may replace `law` or `limits`).
+    """
+
+    def __init__(self, law, h_s: float, limits: SafetyLimits = SafetyLimits(), *,
+                 wait_for_clock: bool = False, timer: Optional[Callable[[], float]] = None,
+                 on_event: Optional[Callable[[str, str], None]] = None,
+                 before_step: Optional[Callable[[], None]] = None):
+        if not (math.isfinite(h_s) and h_s > 0.0):
+            raise ValueError(f"Supervisor h_s must be finite and > 0 s, got {h_s!r}")
+        self.h_s = float(h_s)
+        self.limits = limits
+        self.law = law
+        self.wait_for_clock = bool(wait_for_clock)
+        self._timer = timer
+        self._event = on_event or _no_event
+        self._before_step = before_step
+        self.counters = dict(samples=0, repeats=0, stale=0, law_errors=0, gaps=0,
+                             saturated=0, overruns=0, failsafe_trips=0, failsafe_answers=0,
+                             arms=0, arm_refusals=0, clock_jumps=0, stale_windows=0,
+                             **{f"refused_{k}": 0 for k in REFUSAL_KINDS})
+        self.branch_counts = dict.fromkeys(TAU2_BRANCHES, 0)
+        self.failsafe = None            # the reason (str) while latched; None = armed
+        self.run_finished = False       # the plant said its run is over: silence is no fault
+        self.clock_ns = None            # newest clock (simulated time), ns
+        self._refs = {}                 # n -> reference sample (eta_r, eta_r_dot)
+        self._window_n = None           # first sample of the newest window
+        self._window_wall_s = None
+        self._odom = {}                 # n -> (eta_m, nu_m) waiting for references
+        self._odom_wall_s = None        # when the oldest waiting odometry started to wait
+        self._last_answer = None        # (n, tau) of the last answer (repeats get it again)
+        self._last_stepped = None       # n of the last sample the law stepped
+        self._last_input_wall_s = None  # the last new odometry sample, wall s
+        self.last_saturated = False
+
+    # --- what it owns -----------------------------------------------------------------------
+    @property
+    def law(self):
+        return self._law
+
+    @law.setter
+    def law(self, law) -> None:
+        """Take another law (e.g. a change of design) from the next step on."""
+        self._law = law
+        self._has_estimates = getattr(law, "n_blocks", 0) > 0
+        self._forget_history = getattr(law, "forget_history", None) or (lambda: None)
+        self._set_applied_tau = getattr(law, "set_applied_tau", None) or (lambda tau: None)
+        self._U0_gains = None           # _estimates_surely_within's bound, on first use
+
+    @property
+    def limits(self) -> SafetyLimits:
+        return self._limits
+
+    @limits.setter
+    def limits(self, limits: SafetyLimits) -> None:
+        """New limits, in effect at once (tau_max from the next step on); ValueError if
+        invalid, and nothing changes."""
+        limits.validate()
+        self._limits = limits
+        self.tau_max = np.array(limits.tau_max)
+        self._tau_max_list = list(limits.tau_max)
+        self._U0_gains = None           # _estimates_surely_within's bound, on first use
+
+    @property
+    def last_answered(self) -> Optional[int]:
+        """n of the last answer (CONTROL, REPEAT or FAILSAFE), None before the first."""
+        return None if self._last_answer is None else self._last_answer[0]
+
+    @property
+    def waiting_for_clock(self) -> bool:
+        return self.wait_for_clock and self.clock_ns is None
+
+    # --- inputs -----------------------------------------------------------------------------
+    def refuse(self, kind: str, what: str, detail: str) -> None:
+        """Count an input refused by rule `kind` (REFUSAL_KINDS) and tell on_event; nothing
+        else changes. The caller reports its own refusals (e.g. a message's frame) here."""
+        if kind not in REFUSAL_KINDS:
+            kind = "structure"
+        self.counters[f"refused_{kind}"] += 1
+        self._event("refused", f"{what} refused ({kind}): {detail}")
+
+    def _out_of_range(self, position, rates, what: str) -> str:
+        """'' when position (m) and rates (m/s, rad/s) are within the limits, else why not."""
+        p_max, v_max = self._limits.max_abs_position_m, self._limits.max_abs_velocity
+        if np.abs(position).max() > p_max or np.abs(rates).max() > v_max:
+            return f"{what} beyond +-{p_max:g} m or +-{v_max:g} m/s, rad/s"
+        return ""
+
+    def offer_odometry(self, n: int, eta_m, nu_m, wall_s: float) -> list:
+        """Measured state of sample n (eta_m (6,) NED m, rad; nu_m (6,) FRD m/s, rad/s),
+        received at wall_s; the answers it completes (a REPEAT of the last answer, or the
+        samples it makes answerable, in order)."""
+        bad = self._out_of_range(eta_m[:3], nu_m, "odometry")
+        if bad:
+            self.refuse("range", "odometry", bad)
+            return []
+        last = self._last_answer
+        if last is not None and n <= last[0]:
+            if n == last[0]:
+                self.counters["repeats"] += 1
+                return [Answer(n, last[1], REPEAT)]
+            self.counters["stale"] += 1
+            return []
+        if n in self._odom:
+            self.counters["repeats"] += 1
+            return []
+        self._last_input_wall_s = wall_s
+        if not self._odom:
+            self._odom_wall_s = wall_s
+        self._odom[n] = (eta_m, nu_m)
+        while len(self._odom) > MAX_PENDING:
+            del self._odom[min(self._odom)]
+            self.counters["stale"] += 1
+        return self._answer_waiting(wall_s)
+
+    def offer_references(self, samples: dict, n0: int, wall_s: float) -> list:
+        """A reference window: samples {n: sample with eta_r, eta_r_dot (6,)} whose first
+        sample is n0, received at wall_s; the answers it makes possible. A window older than
+        the newest one is stale (counted, not used)."""
+        for n, sample in samples.items():
+            if self._refs.get(n) is not sample:     # not checked with an earlier window
+                bad = self._out_of_range(sample.eta_r[:3], sample.eta_r_dot, "reference")
+                if bad:
+                    self.refuse("range", "reference window", bad)
+                    return []
+        if self._window_n is not None and n0 < self._window_n:
+            self.counters["stale_windows"] += 1
+            return []
+        self._window_n = n0
+        self._window_wall_s = wall_s
+        self._refs.update(samples)
+        return self._answer_waiting(wall_s)
+
+    def clock(self, ns: int, wall_s: float) -> list:
+        """The newest clock (simulated time, ns). The first one lets waiting samples be
+        answered (returned); a backward jump (a restarted plant, a looped bag) restarts the
+        law from its initial estimates, forgets every sample and trips the failsafe."""
+        if self.clock_ns is not None and ns < self.clock_ns:
+            old = self.clock_ns
+            self.counters["clock_jumps"] += 1
+            self.run_finished = False
+            self._law.reset()
+            self._refs.clear()
+            self._odom.clear()
+            self._window_n = None
+            self._last_answer = None
+            self._last_stepped = None
+            self._event("clock_jump", f"clock jumped back from {old * 1e-9:.3f} s to "
+                                      f"{ns * 1e-9:.3f} s")
+            self.trip(f"/clock jumped back from {old * 1e-9:.3f} s to {ns * 1e-9:.3f} s: "
+                      "estimates reset")
+        first = self.clock_ns is None
+        self.clock_ns = ns
+        return self._answer_waiting(wall_s) if first else []
+
+    def plant_finished(self) -> bool:
+        """The plant reports its run over: silence from now on is not a fault (until a clock
+        jump). True the first time."""
+        first = not self.run_finished
+        self.run_finished = True
+        return first
+
+    # --- the sample rule --------------------------------------------------------------------
+    def _answer_waiting(self, wall_s: float) -> list:
+        """Answer the waiting odometry samples in order, each once its references are held."""
+        answers = []
+        if self.waiting_for_clock:
+            return answers
+        odom, refs = self._odom, self._refs
+        while odom:
+            n = min(odom)
+            if n not in refs or n + 1 not in refs:
+                break
+            eta_m, nu_m = odom.pop(n)
+            self._odom_wall_s = wall_s
+            answers.append(self.step(n, eta_m, nu_m, refs[n], refs[n + 1]))
+        return answers
+
+    def step(self, n: int, eta_m, nu_m, ref_n, ref_n1) -> Answer:
+        """Sample n with all its inputs: the stale-input rules, the failsafe, the law, its
+        faults and saturation. The offline simulator calls this at every sample.
+
+        eta_m, nu_m : (6,) measured state; ref_n, ref_n1 : references at t_n and t_(n+1).
+        """
+        self._check_staleness(n)
+        if self.failsafe is not None:
+            return self._answer_zero(n)
+        if self._before_step is not None:
+            self._before_step()         # may replace the law or the limits
+        law = self._law
+        counters = self.counters
+        if self._last_stepped is not None and n != self._last_stepped + 1:
+            counters["gaps"] += 1
+            self._forget_history()      # freeze the estimates over the gap (no p_bar jump)
+        timer = self._timer
+        started = timer() if timer is not None else 0.0
+        U_before = law.U.copy() if self._has_estimates else None
+        try:
+            tau = law.step(n * self.h_s, eta_m, nu_m, ref_n, ref_n1)
+            # |tau_i| <= tau_max_i on Python floats (a sixth of numpy's cost on 6 values);
+            # False for NaN as well.
+            within = all(map(le, map(abs, tau.tolist()), self._tau_max_list))
+            fault = "" if within and self._estimates_surely_within() else \
+                self._law_fault(tau)
+        except LAW_FAILURES as exc:
+            fault = f"the law failed: {exc}"
+        if fault:
+            counters["law_errors"] += 1
+            if U_before is not None:
+                law.U = U_before        # estimates untouched by the failed step
+            self._forget_history()
+            self.trip(f"{fault} at n = {n}")
+            return self._answer_zero(n)
+        if within:
+            tau_out = tau               # p_bar's tau_(n-1) is already this wrench
+        else:
+            tau_max = self.tau_max
+            tau_out = np.minimum(np.maximum(tau, -tau_max), tau_max)
+            self._set_applied_tau(tau_out)  # p_bar's tau_(n-1) is what the thrusters got
+            counters["saturated"] += 1
+        self.last_saturated = not within
+        diagnostics = law.last
+        branch = diagnostics.tau2_branch
+        self.branch_counts[branch] = self.branch_counts.get(branch, 0) + 1
+        self._last_stepped = n
+        counters["samples"] += 1
+        answer = self._answer(n, tau_out, CONTROL, not within, diagnostics)
+        if timer is not None:
+            elapsed = timer() - started
+            if elapsed > self.h_s:
+                counters["overruns"] += 1
+                self._event("overrun", f"overrun: step {n} took {elapsed * 1e3:.1f} ms > h = "
+                                       f"{self.h_s * 1e3:g} ms (overruns: "
+                                       f"{counters['overruns']})")
+        return answer
+
+    def _check_staleness(self, n: int) -> None:
+        """Trip when sample n comes more than input_timeout_samples after the last answer,
+        or when the newest window is more than reference_timeout_samples older than n."""
+        limits = self._limits
+        last = self._last_answer
+        if last is not None and n - last[0] > limits.input_timeout_samples + 1:
+            self.trip(f"odometry stale: no sample from {last[0]} to {n} ({n - last[0] - 1} "
+                      f"missing > input_timeout_samples = {limits.input_timeout_samples})")
+        elif self._window_n is not None and \
+                n - self._window_n > limits.reference_timeout_samples:
+            self.trip(f"reference stale at sample {n}: newest window is from sample "
+                      f"{self._window_n} (> reference_timeout_samples = "
+                      f"{limits.reference_timeout_samples} old)")
+
+    def _estimates_surely_within(self) -> bool:
+        """True when U is finite and no block can be beyond max_estimate_deviation:
+        max_i ||U_i - U_i(0)||_F <= ||U||_F + ||U(0)||_F, one product per sample instead of a
+        norm per block (the product is NaN or inf when U is not finite). False: look closer."""
+        law = self._law
+        if not self._has_estimates:
+            return True
+        if self._U0_gains is not law.gains:
+            self._cache_initial_estimates()
+        flat = law.U.ravel()
+        return bool(flat @ flat <= self._quick_bound2)
+
+    def _law_fault(self, tau) -> str:
+        """'' when the step's wrench tau and the estimates are usable, else why not."""
+        law = self._law
+        if not (np.isfinite(tau).all() and (not self._has_estimates
+                                            or np.isfinite(law.U).all())):
+            return "the law gave a non-finite wrench or estimates"
+        deviation = self.estimate_deviation()
+        limit = self._limits.max_estimate_deviation
+        if deviation > limit:
+            return (f"estimates diverged: a block moved {deviation:.3g} from its initial "
+                    f"value (> max_estimate_deviation = {limit:g})")
+        return ""
+
+    def _cache_initial_estimates(self) -> None:
+        """||U(0)||_F of the law's current gains (DAAC's U_16(0) = M_lower) and the bound on
+        ||U||_F^2 below which no block can be beyond max_estimate_deviation."""
+        law = self._law
+        margin = self._limits.max_estimate_deviation - float(
+            np.linalg.norm(law.initial_estimates()))
+        self._quick_bound2 = (margin * _BOUND_MARGIN) ** 2 if margin > 0.0 else -1.0
+        self._U0_gains = law.gains
+
+    def estimate_deviation(self) -> float:
+        """max_i ||U_i - U_i(0)||_F: how far adaptation has moved the estimates (0 without)."""
+        if not self._has_estimates:
+            return 0.0
+        law = self._law
+        deviation = (law.U - law.initial_estimates()).reshape(law.n_blocks, -1)
+        return float(np.sqrt(np.max(np.einsum("ki,ki->k", deviation, deviation))))
+
+    def _answer(self, n: int, tau, kind: str, saturated: bool = False, step=None) -> Answer:
+        self._last_answer = (n, tau)
+        # References before t_n are never needed again (failsafe answers included, so that
+        # a long failsafe does not pile them up).
+        refs = self._refs
+        if refs:
+            for old in [k for k in refs if k < n]:
+                del refs[old]
+        return Answer(n, tau, kind, saturated, step)
+
+    def _answer_zero(self, n: int) -> Answer:
+        self.counters["failsafe_answers"] += 1
+        return self._answer(n, np.zeros(6), FAILSAFE)
+
+    # --- failsafe and arming ----------------------------------------------------------------
+    def trip(self, reason: str) -> None:
+        """Latch the failsafe: zero wrench from now on until `arm`."""
+        if self.failsafe is not None:
+            return
+        self.failsafe = reason
+        self.counters["failsafe_trips"] += 1
+        self._event("failsafe", reason)
+
+    def tick(self, wall_s: float) -> list:
+        """The watchdog, every h: the wall-clock silence rules; while tripped, zero answers
+        for every waiting sample, then a STOP wrench stamped with the next sample."""
+        limits = self._limits
+        if self.failsafe is None and self._last_input_wall_s is not None and \
+                not self.run_finished:
+            silence = wall_s - self._last_input_wall_s
+            if silence > limits.odometry_timeout_s:
+                self.trip(f"odometry stale: none for {silence:.2f} s "
+                          f"(odometry_timeout_s = {limits.odometry_timeout_s})")
+            # Before the first answer the controller is starting up, not failing: waiting
+            # for the first reference (slow discovery on a loaded machine) is no fault.
+            elif self._odom and self._last_answer is not None and \
+                    wall_s - self._odom_wall_s > limits.reference_timeout_s:
+                self.trip(f"reference missing: odometry {min(self._odom)} waited "
+                          f"{wall_s - self._odom_wall_s:.2f} s for t_n, t_(n+1)")
+        if self.failsafe is None:
+            return []
+        answers = [self._answer_zero(n) for n in sorted(self._odom)]
+        self._odom.clear()
+        next_n = 0 if self._last_answer is None else self._last_answer[0] + 1
+        answers.append(Answer(next_n, np.zeros(6), STOP))
+        return answers
+
+    def _inputs_fresh(self, wall_s: float) -> str:
+        """'' when odometry and reference are fresh enough to control, else why not."""
+        limits = self._limits
+        if self._last_input_wall_s is None or \
+                wall_s - self._last_input_wall_s > limits.odometry_timeout_s:
+            return "no recent odometry"
+        if self._window_wall_s is None or \
+                wall_s - self._window_wall_s > limits.reference_timeout_s:
+            return "no recent reference window"
+        if self.waiting_for_clock:
+            return "waiting for /clock"
+        return ""
+
+    def arm(self, wall_s: float) -> tuple:
+        """(ok, message): resume control, only while the inputs are fresh; the p_bar history
+        is dropped (no p_bar across the failsafe period)."""
+        not_ready = self._inputs_fresh(wall_s)
+        if not_ready:
+            self.counters["arm_refusals"] += 1
+            return False, f"not armed: {not_ready}"
+        if self.failsafe is not None:
+            self.counters["arms"] += 1
+            self._event("rearmed", f"re-armed after failsafe ({self.failsafe})")
+        self.failsafe = None
+        self._forget_history()
+        return True, "armed"
+
+    # --- health -----------------------------------------------------------------------------
+    def health(self, wall_s: float) -> tuple:
+        """(level OK/WARN/ERROR, notes [str], items [(key, value)]) of the rules' state."""
+        level, notes = OK, []
+        if self.failsafe is not None:
+            level = ERROR
+            notes.append(f"FAILSAFE: {self.failsafe}")
+        if self.run_finished:
+            notes.append("plant finished its run: idle")
+        if self.waiting_for_clock:
+            level = max(level, WARN)
+            notes.append("use_sim_time and no /clock yet: waiting for /clock")
+        if self._last_input_wall_s is None:
+            level = max(level, WARN)
+            notes.append("no odometry yet (nothing but zero is published)")
+        refused = sum(self.counters[f"refused_{k}"] for k in REFUSAL_KINDS)
+        overruns = self.counters["overruns"]
+        U_dev = self.estimate_deviation()
+        for bad, note in ((refused, f"{refused} inputs refused"),
+                          (overruns, f"{overruns} overruns"),
+                          (self.last_saturated, "saturated"),
+                          (U_dev > ESTIMATE_WARN_NORM, f"estimates moved {U_dev:.3g} from "
+                           "their initial values")):
+            if bad:
+                level = max(level, WARN)
+                notes.append(note)
+        U_norm_total = float(np.linalg.norm(self._law.U_norms)) if self._has_estimates else 0.0
+        items = [("design", self._law.design), ("armed", self.failsafe is None),
+                 ("failsafe", self.failsafe or ""),
+                 ("last_sample", -1 if self._last_answer is None else self._last_answer[0]),
+                 ("U_deviation_max", U_dev), ("U_norm_total", U_norm_total)]
+        for key, since in (("odometry_age_s", self._last_input_wall_s),
+                           ("reference_age_s", self._window_wall_s)):
+            items.append((key, "" if since is None else float(wall_s - since)))
+        items += list(self.counters.items())
+        items += [(f"tau2_{b}", c) for b, c in self.branch_counts.items()]
+        return level, notes, items

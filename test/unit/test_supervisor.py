@@ -1,0 +1,522 @@
+"""The safety supervisor's rules, pure: no ROS, time driven by the test.
+
+Each rule has a test that fails when the rule is removed or its comparison is flipped (the
+boundary value is tested on both sides). Most drive a ScriptedLaw, whose wrench and estimate
+change the test sets; the p_bar feedback and the gap rule use the real DAC.
+"""
+from dataclasses import fields, replace
+from pathlib import Path
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+import yaml
+
+from rov_adaptive_control.control.config import ControllerConfig
+from rov_adaptive_control.control.safety_limits import SafetyLimits
+from rov_adaptive_control.control.supervisor import (
+    CONTROL, ERROR, ESTIMATE_WARN_NORM, FAILSAFE, MAX_PENDING, OK, REPEAT, STOP, WARN,
+    Supervisor)
+from rov_adaptive_control.model.kinematics import GimbalLockError
+from rov_adaptive_control.sim.reference import make_path
+
+H = 0.05
+ETA = np.array([1.0, 2.0, 3.0, 0.01, -0.02, 0.5])
+NU = np.array([0.3, 0.0, 0.1, 0.0, 0.0, 0.01])
+CONFIG = Path(__file__).parents[2] / "config" / "adaptive_controller.yaml"
+
+
+class ScriptedLaw:
+    """A law whose next wrench (tau_next) and estimate change (dU) the test sets; it records
+    its steps, the applied wrenches it is told of, history drops and resets."""
+
+    design = "SCRIPTED"
+    n_blocks = 2
+
+    def __init__(self, U0=None):
+        self.gains = SimpleNamespace()
+        self._U0 = np.zeros((2, 6, 6)) if U0 is None else np.array(U0, dtype=float)
+        self.tau_next = np.full(6, 1.0)
+        self.dU = None
+        self.error = None
+        self.steps, self.applied = [], []
+        self.forgotten = self.resets = 0
+        self.reset()
+
+    def initial_estimates(self):
+        return self._U0.copy()
+
+    def reset(self):
+        self.U = self.initial_estimates()
+        self.last = None
+        self.resets += 1
+
+    def forget_history(self):
+        self.forgotten += 1
+
+    def set_applied_tau(self, tau):
+        self.applied.append(np.array(tau))
+
+    @property
+    def U_norms(self):
+        return np.linalg.norm(self.U.reshape(2, -1), axis=1)
+
+    def step(self, t_s, eta_m, nu_m, ref_n, ref_n1):
+        if self.dU is not None:
+            self.U = self.U + self.dU
+        if self.error is not None:
+            raise self.error
+        self.steps.append(round(t_s / H))
+        self.last = SimpleNamespace(tau2_branch="none", U_norms=self.U_norms)
+        return np.array(self.tau_next, dtype=float)
+
+
+def reference(n):
+    return SimpleNamespace(eta_r=ETA + 0.01 * n, eta_r_dot=np.full(6, 0.01))
+
+
+def window(n0, count=10):
+    return {n0 + k: reference(n0 + k) for k in range(count)}
+
+
+def make(law=None, **limits):
+    events = []
+    sup = Supervisor(law or ScriptedLaw(), H, SafetyLimits(**limits),
+                     on_event=lambda kind, message: events.append((kind, message)))
+    return sup, events
+
+
+def feed(sup, n, wall_s=0.0, with_window=True, eta=ETA, nu=NU):
+    """Window n (optional), then odometry n; the answers."""
+    answers = sup.offer_references(window(n), n, wall_s) if with_window else []
+    return answers + sup.offer_odometry(n, eta, nu, wall_s)
+
+
+# --- limits ---------------------------------------------------------------------------------
+
+def test_safety_limits_defaults_are_the_nodes_parameter_defaults():
+    params = yaml.safe_load(CONFIG.read_text())["adaptive_controller"]["ros__parameters"]
+    defaults = SafetyLimits()
+    for f in fields(SafetyLimits):
+        expected = params[f.name]
+        assert getattr(defaults, f.name) == (tuple(expected) if f.name == "tau_max"
+                                             else expected), f.name
+    defaults.validate()
+
+
+@pytest.mark.parametrize("name, bad, good", [
+    ("tau_max", (1e4,) * 5, (0.0,) * 6),
+    ("tau_max", (1e4,) * 5 + (-1.0,), (1e9,) * 6),
+    ("tau_max", (1e4,) * 5 + (float("nan"),), (1e4,) * 6),
+    ("tau_max", "big", (1e4,) * 6),
+    ("input_timeout_samples", 0, 1),
+    ("input_timeout_samples", 2.5, 1_000_000),
+    ("input_timeout_samples", True, 3),
+    ("reference_timeout_samples", 1_000_001, 1),
+    ("odometry_timeout_s", 0.0, 1e-3),
+    ("odometry_timeout_s", float("nan"), 3600.0),
+    ("reference_timeout_s", 3600.5, 3600.0),
+    ("max_abs_position_m", 0.5, 1.0),
+    ("max_abs_velocity", 1e10, 1e9),
+    ("max_estimate_deviation", float("inf"), 1e9),
+])
+def test_safety_limits_validate_names_the_field_and_takes_its_range_ends(name, bad, good):
+    with pytest.raises(ValueError, match=name):
+        SafetyLimits(**{name: bad}).validate()
+    SafetyLimits(**{name: good}).validate()
+
+
+def test_supervisor_refuses_invalid_limits_and_keeps_the_old_ones():
+    sup, _ = make()
+    with pytest.raises(ValueError, match="odometry_timeout_s"):
+        sup.limits = replace(sup.limits, odometry_timeout_s=-1.0)
+    assert sup.limits == SafetyLimits()
+
+
+# --- the sample rule --------------------------------------------------------------------------
+
+def test_odometry_waits_for_the_references_at_t_n_and_t_n1_and_is_answered_in_order():
+    sup, _ = make()
+    assert sup.offer_odometry(1, ETA, NU, 0.0) == []
+    assert sup.offer_odometry(0, ETA, NU, 0.0) == []
+    assert sup.offer_references({0: reference(0)}, 0, 0.0) == []     # t_1 missing
+    answers = sup.offer_references(window(0, 3), 0, 0.0)
+    assert [(a.n, a.kind) for a in answers] == [(0, CONTROL), (1, CONTROL)]
+    assert sup.law.steps == [0, 1]
+
+
+def test_a_repeat_gets_the_cached_answer_and_older_samples_are_stale():
+    sup, _ = make()
+    for n in range(3):
+        sup.law.tau_next = np.full(6, float(n))
+        answered = feed(sup, n)
+    assert sup.offer_odometry(2, ETA, NU, 0.0) == [(2, answered[0].tau, REPEAT, False, None)]
+    assert sup.offer_odometry(1, ETA, NU, 0.0) == []
+    assert sup.offer_odometry(0, ETA, NU, 0.0) == []
+    assert sup.counters["repeats"] == 1 and sup.counters["stale"] == 2
+    assert sup.law.steps == [0, 1, 2] and sup.counters["samples"] == 3
+
+
+def test_a_repeat_of_a_waiting_sample_is_counted_and_answered_once():
+    sup, _ = make()
+    assert sup.offer_odometry(5, ETA, NU, 0.0) == []
+    assert sup.offer_odometry(5, ETA, NU, 0.0) == []
+    assert sup.counters["repeats"] == 1
+    assert [a.n for a in sup.offer_references(window(5), 5, 0.0)] == [5]
+
+
+def test_the_pending_queue_drops_its_oldest_sample():
+    sup, _ = make()
+    for n in range(1, MAX_PENDING + 2):
+        assert sup.offer_odometry(n, ETA, NU, 0.0) == []
+    assert sup.counters["stale"] == 1
+    answers = sup.offer_references(window(1, MAX_PENDING + 2), 1, 0.0)
+    assert [a.n for a in answers] == list(range(2, MAX_PENDING + 2))
+
+
+def test_a_gap_drops_the_p_bar_history_and_freezes_the_estimates_over_it():
+    path = make_path("paper_mission")
+    sup, _ = make(ControllerConfig("DAC").build(H))
+
+    def sample(n):
+        ref_n, ref_n1 = path.sample(n * H), path.sample((n + 1) * H)
+        answers = sup.offer_references({n: ref_n, n + 1: ref_n1}, n, 0.0)
+        return answers + sup.offer_odometry(n, ref_n.eta_r + 0.05, NU, 0.0)
+
+    for n in range(3):
+        sample(n)
+    assert sup.law.last.adapted
+    U = sup.law.U.copy()
+    sample(5)                                   # two missing, within input_timeout_samples
+    assert sup.counters["gaps"] == 1 and not sup.law.last.adapted
+    np.testing.assert_array_equal(sup.law.U, U)
+    sample(6)
+    assert sup.law.last.adapted and sup.counters["gaps"] == 1 and sup.failsafe is None
+
+
+def test_more_missing_samples_than_input_timeout_samples_trip_the_failsafe():
+    sup, events = make(input_timeout_samples=3)
+    feed(sup, 0)
+    assert feed(sup, 4)[0].kind == CONTROL      # 3 missing: at the limit
+    answer, = feed(sup, 9)                      # 4 missing
+    assert answer.kind == FAILSAFE and np.all(answer.tau == 0.0)
+    assert "odometry stale" in sup.failsafe and events[-1][0] == "failsafe"
+    assert sup.law.steps == [0, 4]
+
+
+def test_a_window_older_than_reference_timeout_samples_trips_the_failsafe():
+    sup, _ = make(reference_timeout_samples=4)
+    sup.offer_references(window(0, 12), 0, 0.0)
+    for n in range(5):                          # window 4 samples old at n = 4: at the limit
+        assert sup.offer_odometry(n, ETA, NU, 0.0)[0].kind == CONTROL
+    answer, = sup.offer_odometry(5, ETA, NU, 0.0)
+    assert answer.kind == FAILSAFE and "reference stale" in sup.failsafe
+
+
+def test_a_window_older_than_the_newest_is_stale_and_not_used():
+    sup, _ = make()
+    sup.offer_references({5: reference(5), 6: reference(6)}, 5, 0.0)
+    assert sup.offer_references(window(3), 3, 0.0) == []
+    assert sup.counters["stale_windows"] == 1
+    assert sup.offer_odometry(3, ETA, NU, 0.0) == []        # t_3 never arrived
+    assert [a.n for a in sup.offer_references(window(5), 5, 0.0)] == []
+    assert [a.n for a in sup.offer_references(window(3, 3), 3, 0.0)] == []
+    assert sup.counters["stale_windows"] == 2
+
+
+@pytest.mark.parametrize("what", ["position", "velocity"])
+def test_odometry_beyond_the_ranges_is_refused_at_the_limit_accepted(what):
+    sup, events = make(max_abs_position_m=100.0, max_abs_velocity=10.0)
+    eta, nu = ETA.copy(), NU.copy()
+    sup.offer_references(window(0), 0, 0.0)
+    if what == "position":
+        eta[2] = -100.0 * (1 + 1e-12)
+    else:
+        nu[4] = 10.0 * (1 + 1e-12)
+    assert sup.offer_odometry(0, eta, nu, 0.0) == []
+    assert sup.counters["refused_range"] == 1 and events[-1][0] == "refused"
+    assert sup.arm(0.0) == (False, "not armed: no recent odometry")    # nothing taken
+    if what == "position":
+        eta[2] = -100.0
+    else:
+        nu[4] = 10.0
+    assert sup.offer_odometry(0, eta, nu, 0.0)[0].kind == CONTROL
+
+
+def test_a_reference_window_beyond_the_ranges_is_refused_whole():
+    sup, _ = make(max_abs_velocity=10.0)
+    refs = window(0)
+    refs[1].eta_r_dot[5] = -10.5
+    assert sup.offer_references(refs, 0, 0.0) == []
+    assert sup.counters["refused_range"] == 1
+    assert sup.offer_odometry(0, ETA, NU, 0.0) == []        # the window was not taken
+    refs[1].eta_r_dot[5] = -10.0
+    assert [a.n for a in sup.offer_references(refs, 0, 0.0)] == [0]
+
+
+def test_refusals_reported_by_the_caller_are_counted_per_rule():
+    sup, events = make()
+    sup.refuse("frame", "odometry", "map -> base_link")
+    sup.refuse("no such rule", "odometry", "?")
+    assert sup.counters["refused_frame"] == 1 and sup.counters["refused_structure"] == 1
+    assert events == [("refused", "odometry refused (frame): map -> base_link"),
+                      ("refused", "odometry refused (structure): ?")]
+
+
+# --- failsafe and arming ---------------------------------------------------------------------
+
+def test_the_failsafe_latches_until_armed_and_arming_drops_the_history():
+    sup, events = make()
+    feed(sup, 0)
+    sup.trip("test")
+    sup.trip("second")                          # latched: the first reason stays
+    assert sup.failsafe == "test" and sup.counters["failsafe_trips"] == 1
+    assert [e for e in events if e[0] == "failsafe"] == [("failsafe", "test")]
+    assert feed(sup, 1)[0].kind == FAILSAFE     # fresh data alone does not resume
+    assert sup.law.steps == [0]
+    forgotten = sup.law.forgotten
+    assert sup.arm(0.0) == (True, "armed")
+    assert sup.law.forgotten == forgotten + 1 and sup.counters["arms"] == 1
+    assert events[-1] == ("rearmed", "re-armed after failsafe (test)")
+    assert feed(sup, 2)[0].kind == CONTROL
+    assert sup.arm(0.0) == (True, "armed") and sup.counters["arms"] == 1   # not a re-arm
+
+
+def test_arm_needs_fresh_odometry_fresh_reference_and_the_clock():
+    sup, _ = make(odometry_timeout_s=2.0, reference_timeout_s=1.0)
+    assert sup.arm(0.0) == (False, "not armed: no recent odometry")
+    sup.offer_odometry(0, ETA, NU, 0.0)
+    assert sup.arm(0.0) == (False, "not armed: no recent reference window")
+    sup.offer_references(window(0), 0, 1.0)
+    assert sup.arm(2.0)[0]                      # both exactly at their limits
+    assert sup.arm(2.0 + 1e-9) == (False, "not armed: no recent odometry")
+    sup.offer_odometry(1, ETA, NU, 2.5)
+    assert sup.arm(2.0 + 1e-9) == (False, "not armed: no recent reference window")
+    assert sup.counters["arm_refusals"] == 4 and sup.counters["arms"] == 0
+    waiting = Supervisor(ScriptedLaw(), H, wait_for_clock=True)
+    waiting.offer_references(window(0), 0, 0.0)
+    waiting.offer_odometry(0, ETA, NU, 0.0)
+    assert waiting.arm(0.0) == (False, "not armed: waiting for /clock")
+
+
+def test_odometry_silence_beyond_odometry_timeout_s_trips_and_stop_wrenches_follow():
+    sup, _ = make(odometry_timeout_s=2.0)
+    assert sup.tick(100.0) == [] and sup.failsafe is None   # nothing started yet
+    feed(sup, 0, wall_s=1.0)
+    assert sup.tick(3.0) == [] and sup.failsafe is None     # at the limit
+    stop, = sup.tick(3.0 + 1e-9)
+    assert "odometry stale" in sup.failsafe and stop.kind == STOP and stop.n == 1
+    assert np.all(stop.tau == 0.0)
+    assert [(a.n, a.kind) for a in sup.tick(3.1)] == [(1, STOP)]
+    # The stop wrench is no answer: odometry 1 is still taken (answered zero, latched).
+    assert [(a.n, a.kind) for a in feed(sup, 1, wall_s=3.2)] == [(1, FAILSAFE)]
+    assert sup.last_answered == 1
+
+
+def test_silence_after_the_plant_finished_is_no_fault_until_a_clock_jump():
+    sup, _ = make()
+    feed(sup, 0)
+    assert sup.plant_finished() and not sup.plant_finished()
+    assert sup.tick(100.0) == [] and sup.failsafe is None
+    level, notes, _ = sup.health(100.0)
+    assert "plant finished its run: idle" in notes
+    sup.clock(10, 100.0)
+    sup.clock(0, 100.0)
+    assert not sup.run_finished
+
+
+def test_an_odometry_waiting_beyond_reference_timeout_s_trips_after_the_first_answer():
+    sup, _ = make(reference_timeout_s=2.0, odometry_timeout_s=10.0)
+    sup.offer_odometry(0, ETA, NU, 0.0)         # start-up: waiting for the first reference
+    assert sup.tick(5.0) == [] and sup.failsafe is None
+    sup.offer_references(window(0, 2), 0, 5.0)  # answers 0; odometry 1 waits for t_2
+    sup.offer_odometry(1, ETA, NU, 5.5)
+    sup.offer_odometry(2, ETA, NU, 7.0)         # the oldest has waited since 5.5
+    assert sup.tick(7.5) == [] and sup.failsafe is None     # at the limit
+    answers = sup.tick(7.5 + 1e-9)
+    assert "reference missing: odometry 1" in sup.failsafe
+    assert [(a.n, a.kind) for a in answers] == [(1, FAILSAFE), (2, FAILSAFE), (3, STOP)]
+
+
+# --- the law's faults --------------------------------------------------------------------------
+
+@pytest.mark.parametrize("error", [GimbalLockError("theta at pi/2"), ValueError("shape"),
+                                   FloatingPointError("overflow")])
+def test_a_failing_law_trips_and_leaves_the_estimates_as_they_were(error):
+    sup, _ = make()
+    feed(sup, 0)
+    U, forgotten = sup.law.U.copy(), sup.law.forgotten
+    sup.law.dU, sup.law.error = np.ones((2, 6, 6)), error
+    answer, = feed(sup, 1)
+    assert answer.kind == FAILSAFE and np.all(answer.tau == 0.0)
+    assert sup.failsafe == f"the law failed: {error} at n = 1"
+    assert sup.counters["law_errors"] == 1 and sup.law.forgotten == forgotten + 1
+    np.testing.assert_array_equal(sup.law.U, U)
+
+
+@pytest.mark.parametrize("where", ["tau", "U"])
+@pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])
+def test_a_non_finite_wrench_or_estimate_trips(where, bad):
+    sup, _ = make()
+    feed(sup, 0)
+    U = sup.law.U.copy()
+    if where == "tau":
+        sup.law.tau_next = np.array([0.0, 0.0, bad, 0.0, 0.0, 0.0])
+    else:
+        sup.law.dU = np.zeros((2, 6, 6))
+        sup.law.dU[1, 2, 3] = bad
+    answer, = feed(sup, 1)
+    assert answer.kind == FAILSAFE and "non-finite" in sup.failsafe
+    np.testing.assert_array_equal(sup.law.U, U)
+
+
+def block_step(block, frobenius):
+    """dU moving one block by the given Frobenius norm."""
+    dU = np.zeros((2, 6, 6))
+    dU[block, 0, 0] = dU[block, 1, 1] = frobenius / np.sqrt(2.0)
+    return dU
+
+
+def test_an_estimate_block_beyond_max_estimate_deviation_trips_and_is_undone():
+    sup, _ = make(max_estimate_deviation=10.0)
+    feed(sup, 0)
+    sup.law.dU = block_step(1, 10.0 * (1 - 1e-12))          # at the limit, to rounding
+    assert feed(sup, 1)[0].kind == CONTROL
+    assert sup.estimate_deviation() == pytest.approx(10.0)
+    U = sup.law.U.copy()
+    sup.law.dU = block_step(1, 1e-6)
+    assert feed(sup, 2)[0].kind == FAILSAFE
+    assert "estimates diverged" in sup.failsafe and sup.counters["law_errors"] == 1
+    np.testing.assert_array_equal(sup.law.U, U)
+
+
+def test_the_deviation_is_measured_from_the_initial_estimates():
+    """U(0) != 0 (as DAAC's U_16(0) = M_lower): moving a block back to zero is a deviation
+    of ||U_i(0)||, though ||U|| shrinks; staying at U(0) is none, though ||U|| is large."""
+    U0 = np.zeros((2, 6, 6))
+    U0[1] = 5.0 * np.eye(6)                     # ||U_2(0)||_F = 12.2
+    sup, _ = make(ScriptedLaw(U0), max_estimate_deviation=10.0)
+    feed(sup, 0)
+    sup.law.dU = block_step(0, 9.0)
+    assert feed(sup, 1)[0].kind == CONTROL
+    sup.law.dU = -U0
+    assert feed(sup, 2)[0].kind == FAILSAFE and "moved 12.2" in sup.failsafe
+
+    sup, _ = make(ScriptedLaw(100.0 * U0), max_estimate_deviation=10.0)
+    feed(sup, 0)
+    sup.law.dU = block_step(1, 9.0)
+    assert feed(sup, 1)[0].kind == CONTROL
+
+
+# --- saturation ---------------------------------------------------------------------------------
+
+def test_each_component_is_clamped_to_tau_max_and_the_clamped_wrench_is_applied():
+    sup, _ = make(tau_max=(1.0, 2.0, 3.0, 4.0, 5.0, 6.0))
+    sup.law.tau_next = np.array([10.0, -10.0, 0.5, -4.0, 5.0, -7.0])
+    answer, = feed(sup, 0)
+    np.testing.assert_array_equal(answer.tau, [1.0, -2.0, 0.5, -4.0, 5.0, -6.0])
+    assert answer.saturated and sup.last_saturated and sup.counters["saturated"] == 1
+    np.testing.assert_array_equal(sup.law.applied[-1], answer.tau)
+    sup.law.tau_next = np.array([1.0, -2.0, 3.0, -4.0, 5.0, -6.0])   # at the limits
+    answer, = feed(sup, 1)
+    np.testing.assert_array_equal(answer.tau, sup.law.tau_next)
+    assert not answer.saturated and not sup.last_saturated
+    assert sup.counters["saturated"] == 1 and len(sup.law.applied) == 1
+
+
+def test_the_clamped_wrench_is_p_bars_tau_n_minus_1():
+    """DAC through the supervisor equals a core DAC told the clamped wrench, and differs
+    from one that is not told: the feedback changes the estimates."""
+    path = make_path("paper_mission")
+    sup, _ = make(ControllerConfig("DAC").build(H), tau_max=(5.0,) * 6)
+    told, untold = (ControllerConfig("DAC").build(H) for _ in range(2))
+    for n in range(6):
+        ref_n, ref_n1 = path.sample(n * H), path.sample((n + 1) * H)
+        eta = ref_n.eta_r + 0.1
+        answer, = sup.offer_references({n: ref_n, n + 1: ref_n1}, n, 0.0) + \
+            sup.offer_odometry(n, eta, NU, 0.0)
+        assert answer.saturated
+        tau = told.step(n * H, eta, NU, ref_n, ref_n1)
+        told.set_applied_tau(np.clip(tau, -5.0, 5.0))
+        untold.step(n * H, eta, NU, ref_n, ref_n1)
+    np.testing.assert_array_equal(sup.law.U, told.U)
+    assert not np.allclose(sup.law.U, untold.U, rtol=1e-6, atol=0.0)
+
+
+# --- overruns, clock, hooks -----------------------------------------------------------------------
+
+def test_a_step_longer_than_h_is_an_overrun():
+    readings = iter([0.0, H, 1.0, 1.0 + H * (1 + 1e-9)])   # started, finished; twice
+    events = []
+    sup = Supervisor(ScriptedLaw(), H, timer=lambda: next(readings),
+                     on_event=lambda kind, message: events.append(kind))
+    feed(sup, 0)
+    assert sup.counters["overruns"] == 0            # exactly h
+    feed(sup, 1)
+    assert sup.counters["overruns"] == 1 and events == ["overrun"]
+
+
+def test_nothing_is_answered_before_the_clock_and_a_backward_jump_resets_the_loop():
+    sup = Supervisor(ScriptedLaw(), H, wait_for_clock=True)
+    assert feed(sup, 0) == []
+    level, notes, _ = sup.health(0.0)
+    assert level == WARN and "use_sim_time and no /clock yet: waiting for /clock" in notes
+    assert [a.n for a in sup.clock(0, 0.0)] == [0]
+    for n in range(1, 4):
+        sup.clock(int(n * H * 1e9), 0.0)
+        sup.law.dU = block_step(0, 1.0)
+        feed(sup, n)
+    assert sup.clock(int(4 * H * 1e9), 0.0) == [] and sup.failsafe is None   # forward
+    resets = sup.law.resets
+    sup.clock(0, 0.0)
+    assert "/clock jumped back" in sup.failsafe and sup.counters["clock_jumps"] == 1
+    assert sup.law.resets == resets + 1 and sup.last_answered is None
+    assert feed(sup, 0, with_window=False) == []        # the old time line's windows are gone
+    answer, = sup.offer_references(window(0), 0, 0.0)   # the new run's sample 0 is taken
+    assert answer.n == 0 and answer.kind == FAILSAFE
+    assert sup.arm(0.0)[0] and feed(sup, 1)[0].kind == CONTROL
+
+
+def test_before_step_runs_at_each_law_step_and_may_swap_the_law():
+    calls = []
+    other = ScriptedLaw()
+    sup = Supervisor(ScriptedLaw(), H, before_step=lambda: calls.append(1))
+    feed(sup, 0)
+    sup.trip("test")
+    feed(sup, 1)                                    # a failsafe answer steps no law
+    assert len(calls) == 1
+    sup.arm(0.0)
+
+    def swap():
+        sup.law = other
+    sup._before_step = swap
+    feed(sup, 2)
+    assert other.steps == [2]
+
+
+# --- health --------------------------------------------------------------------------------------
+
+def test_health_levels_and_notes():
+    sup, _ = make(tau_max=(10.0,) * 6)
+    level, notes, _ = sup.health(0.0)
+    assert level == WARN and notes == ["no odometry yet (nothing but zero is published)"]
+    feed(sup, 0)
+    level, notes, items = sup.health(0.0)
+    assert (level, notes) == (OK, [])
+    assert ("armed", True) in items and ("samples", 1) in items and ("last_sample", 0) in items
+    sup.law.tau_next = np.full(6, 11.0)
+    feed(sup, 1)
+    assert sup.health(0.0)[:2] == (WARN, ["saturated"])
+    sup.law.tau_next = np.full(6, 1.0)
+    sup.law.dU = block_step(0, ESTIMATE_WARN_NORM)
+    feed(sup, 2)
+    assert sup.health(0.0)[0] == OK                 # at the warning norm
+    sup.law.dU = block_step(0, 1e-6)
+    feed(sup, 3)
+    assert sup.health(0.0)[:2] == (WARN, ["estimates moved 1e+03 from their initial values"])
+    sup.refuse("stamp", "odometry", "off the grid")
+    assert "1 inputs refused" in sup.health(0.0)[1]
+    sup.trip("test")
+    level, notes, items = sup.health(0.0)
+    assert level == ERROR and notes[0] == "FAILSAFE: test"
+    assert ("armed", False) in items and ("failsafe", "test") in items
