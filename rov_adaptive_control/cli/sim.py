@@ -8,6 +8,7 @@ from rov_adaptive_control.experiments.cli import add_experiment_commands
 from rov_adaptive_control.control.laws import DESIGNS
 from rov_adaptive_control.cli.plot import add_plot_command
 from rov_adaptive_control.io.plots import path_error_figures, run_arrays
+from rov_adaptive_control.control.safety_limits import SafetyLimits
 from rov_adaptive_control.io.run_files import write_metrics, write_timeseries
 from rov_adaptive_control.parameters.controller import ADAPTIVE_CONTROLLER, controller_config
 from rov_adaptive_control.parameters.declaration import value_text
@@ -71,13 +72,19 @@ def controller_from(args, design: str):
     return controller_config(values)
 
 
-def _run_one(scenario, config, quiet: bool, label: str):
+def limits_from(args) -> SafetyLimits:
+    tau_max = _vector6(args.tau_max, "tau-max")
+    return SafetyLimits() if tau_max is None else SafetyLimits(tau_max=tuple(tau_max))
+
+
+def _run_one(scenario, config, quiet: bool, label: str, limits=SafetyLimits()):
     law = config.build(scenario.h_s)
     if quiet or scenario.steps < PROGRESS_MIN_STEPS:
-        return simulate(scenario, law)
+        return simulate(scenario, law, limits=limits)
     from tqdm import tqdm
     with tqdm(total=scenario.steps, desc=label, unit="sample", file=sys.stderr) as bar:
-        return simulate(scenario, law, progress=lambda done, _total: bar.update(done - bar.n))
+        return simulate(scenario, law, progress=lambda done, _total: bar.update(done - bar.n),
+                        limits=limits)
 
 
 def _write_run(out_dir: Path, result) -> None:
@@ -98,7 +105,7 @@ def _summary_line(metrics: dict) -> str:
 
 def command_run(args) -> int:
     result = _run_one(scenario_from(args), controller_from(args, args.design), args.quiet,
-                      args.design)
+                      args.design, limits_from(args))
     _write_run(args.out, result)
     if not args.quiet:
         print(_summary_line(result.metrics))
@@ -158,6 +165,9 @@ def build_parser() -> argparse.ArgumentParser:
                               formatter_class=HELP_FORMATTER)
     DESIGN_FLAG.add_to(run)
     _add_scenario_arguments(run)
+    run.add_argument("--tau-max", type=float, nargs="+",
+                     help="saturation |tau_i| <= tau_max, N (x3) and N m (x3): 1 or 6 numbers "
+                     "(default the controller node's tau_max, 1e4 each)")
     run.set_defaults(handler=command_run)
     compare = commands.add_parser("compare", help="DAC and DAAC on the same scenario and seed",
                                   formatter_class=HELP_FORMATTER)

@@ -60,6 +60,7 @@ class MissionMonitor(Node):
         self.diverged_at = None
         self.rows = {k: [] for k in ("eta_err", "nu_err", "nu_vr")}
         self.branches = []
+        self.saturated_samples = 0
         self.k = 0
         self.wall_start = time.perf_counter()
         self.wall_first = None
@@ -164,7 +165,7 @@ class MissionMonitor(Node):
                     and time.monotonic() - self.final_wall_s > STRAGGLER_WAIT_S)
                 if last is None or not late:
                     break
-                values = dict(last, tau2_branch="unanswered")
+                values = dict(last, tau2_branch="unanswered", saturated="False")
             if self._K_p_next is not None:
                 self.K_p, self._K_p_next = self._K_p_next, None
             self.last_state = values
@@ -178,6 +179,7 @@ class MissionMonitor(Node):
             self.rows["nu_err"].append(err.nu_err)
             self.rows["nu_vr"].append(nu - self.refs[k].v_r)
             self.branches.append(values["tau2_branch"])
+            self.saturated_samples += values["saturated"] == "True"
             for d in (self.truth, self.state):
                 d.pop(k, None)
             self.refs.pop(k, None)
@@ -243,6 +245,7 @@ class MissionMonitor(Node):
             "steps": self.k,
             "wall_time_s": wall,
             "real_time_factor": (self.k * self.h_s / wall) if wall > 0 else float("inf"),
+            "saturated_samples": self.saturated_samples,
             "tau2_branch_counts": {b: self.branches.count(b)
                                    for b in sorted(set(self.branches))},
         }

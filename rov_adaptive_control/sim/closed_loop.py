@@ -3,7 +3,12 @@
 The ROS nodes run the same objects in the same order, sample by sample:
   1. the plant's true state at t_n is measured (noise drawn, eta then nu),
   2. the law computes tau_n from the measurement and the references at t_n and t_(n+1),
-  3. the plant integrates to t_(n+1) with tau_n held (ZOH).
+     through the controller's safety supervisor (control/supervisor.py): tau_n is clamped to
+     +-tau_max and the clamped wrench is p_bar's tau_(n-1) at the next step,
+  3. the plant integrates to t_(n+1) with the applied tau_n held (ZOH).
+A failsafe trip of the supervisor (the law failed, gave a non-finite wrench or estimates, or
+an estimate block ran away) ends the run at that sample, counted as its divergence: the node
+sends zero wrenches from there on.
 """
 import time
 from dataclasses import dataclass
@@ -11,6 +16,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from rov_adaptive_control.control.laws import AdaptiveLaw
+from rov_adaptive_control.control.safety_limits import SafetyLimits
+from rov_adaptive_control.control.supervisor import CONTROL, Supervisor
 from rov_adaptive_control.model.kinematics import GimbalLockError, wrap_angle
 from rov_adaptive_control.model.stacked_kinematics import (
     body_velocities, gimbal_locked, matvec_many)
@@ -27,7 +34,8 @@ CHECK_EVERY = 50
 
 @dataclass
 class SimulationResult:
-    """Time series (steps, ...) sampled at t_n, true states; and the summary metrics."""
+    """Time series (steps, ...) sampled at t_n, true states; tau is the applied (clamped)
+    wrench; and the summary metrics."""
     t_s: np.ndarray
     eta: np.ndarray
     nu: np.ndarray
@@ -40,6 +48,7 @@ class SimulationResult:
     tau2_branch: list
     metrics: dict
     mass_event_times_s: tuple
+    failsafe: str = None    # why the supervisor tripped (which ended the run), else None
 
 
 def true_state_errors(eta: np.ndarray, nu: np.ndarray, eta_r: np.ndarray,
@@ -71,9 +80,13 @@ def _first_unbounded(series: dict, references, K_p: np.ndarray, start: int, stop
     return start + int(np.argmin(ok)) if not np.all(ok) else stop
 
 
-def simulate(scenario: Scenario, law: AdaptiveLaw, progress=None) -> SimulationResult:
-    """Run the closed loop for scenario.steps samples; stop early once it is unbounded.
+def simulate(scenario: Scenario, law: AdaptiveLaw, progress=None,
+             limits: SafetyLimits = SafetyLimits()) -> SimulationResult:
+    """Run the closed loop for scenario.steps samples; stop early once it is unbounded or
+    the supervisor's failsafe trips.
 
+    limits : the supervisor's SafetyLimits; offline only tau_max (saturation) and
+    max_estimate_deviation act (the input and timeout rules concern messages).
     progress : optional callable(n_done, n_total), called every PROGRESS_EVERY samples.
     The true-state errors are checked every CHECK_EVERY samples in one array pass; the
     samples a divergent run takes past its first unbounded one are dropped, so the result
@@ -89,25 +102,32 @@ def simulate(scenario: Scenario, law: AdaptiveLaw, progress=None) -> SimulationR
     plant = PlantSimulator(plant_params(scenario, path), h,
                            ref.eta_r + np.asarray(scenario.initial_offset), seed=scenario.seed)
     law.reset()
+    supervisor = Supervisor(law, h, limits)
     series = {k: np.full((n_total, w), np.nan) for k, w in
               (("eta", 6), ("nu", 6), ("eta_err", 6), ("nu_err", 6), ("tau", 6),
                ("U_norms", law.n_blocks))}
+    saturated = []                      # samples whose wrench was clamped
     branches = []
     diverged_at = None
     n_done = 0
     while n_done < n_total and diverged_at is None:
         block_end = min(n_done + CHECK_EVERY, n_total)
+        n = n_done
         try:
-            for n in range(n_done, block_end):
+            while n < block_end:
                 ref_next = references.sample(n + 1)
                 eta_m, nu_m = plant.measure()
-                tau = law.step(n * h, eta_m, nu_m, ref, ref_next)
+                answer = supervisor.step(n, eta_m, nu_m, ref, ref_next)
+                if answer.kind != CONTROL:
+                    break               # the failsafe tripped: sample n is not controlled
                 series["eta"][n], series["nu"][n] = plant.eta, plant.nu
-                series["tau"][n], series["U_norms"][n] = tau, law.last.U_norms
-                branches.append(law.last.tau2_branch)
-                plant.step(tau)
+                series["tau"][n], series["U_norms"][n] = answer.tau, answer.step.U_norms
+                if answer.saturated:
+                    saturated.append(n)
+                branches.append(answer.step.tau2_branch)
+                plant.step(answer.tau)
                 ref = ref_next
-            n = block_end
+                n += 1
         except (GimbalLockError, FloatingPointError, ValueError):
             pass  # sample n failed; the check below may find an earlier one unbounded
         n_bounded = _first_unbounded(series, references, law.gains.K_p, n_done, n)
@@ -143,7 +163,9 @@ def simulate(scenario: Scenario, law: AdaptiveLaw, progress=None) -> SimulationR
         "wall_time_s": wall,
         "real_time_factor": (n_done * h / wall) if wall > 0 else float("inf"),
         "tau2_branch_counts": {b: branches.count(b) for b in sorted(set(branches))},
+        "saturated_samples": sum(1 for n in saturated if n < n_done),
     }
     return SimulationResult(t, kept["eta"], kept["nu"], kept["eta_r"], kept["v_r"],
                             kept["eta_err"], kept["nu_err"], kept["tau"], kept["U_norms"],
-                            branches, metrics, tuple(path.mass_event_times_s))
+                            branches, metrics, tuple(path.mass_event_times_s),
+                            supervisor.failsafe)

@@ -14,6 +14,8 @@ from rov_adaptive_control.model.vehicle import VehicleParams
 from rov_adaptive_control.sim.plant import PlantSimulator
 
 PAPER_MISSION = Scenario()
+# The controller's saturation, |tau_i| <= 1e4 N or N m (the node's default tau_max).
+TAU_MAX = 1e4
 pytestmark = pytest.mark.timeout(600)
 
 
@@ -85,7 +87,8 @@ def test_dac_errors_shrink_as_h_shrinks(dac_paper_runs):
 
 def per_sample_run(scenario: Scenario, law) -> dict:
     """The closed loop with every quantity computed sample by sample from path.sample,
-    pose_error and J_inv, and the bounded check at every sample: simulate()'s oracle."""
+    pose_error and J_inv, the wrench clamped to +-TAU_MAX (and the clamped one fed back as
+    tau_(n-1)), and the bounded check at every sample: simulate()'s oracle."""
     path = make_path(scenario.path)
     h = scenario.h_s
     ref = path.sample(0.0)
@@ -99,6 +102,9 @@ def per_sample_run(scenario: Scenario, law) -> dict:
         try:
             v_ref = J_inv(plant.eta) @ (ref.eta_r_dot - law.gains.K_p @ eta_err)
             tau = law.step(n * h, *plant.measure(), ref, ref_next)
+            if np.all(np.isfinite(tau)):
+                tau = np.clip(tau, -TAU_MAX, TAU_MAX)
+                law.set_applied_tau(tau)
             row = (plant.eta, plant.nu, ref.eta_r, ref.v_r, eta_err, plant.nu - v_ref, tau,
                    law.last.U_norms, law.last.tau2_branch)
             if not (is_bounded(eta_err, row[5]) and np.all(np.isfinite(tau))):

@@ -18,7 +18,9 @@ from rov_adaptive_control.control.supervisor import (
     CONTROL, ERROR, ESTIMATE_WARN_NORM, FAILSAFE, MAX_PENDING, OK, REPEAT, STOP, WARN,
     Supervisor)
 from rov_adaptive_control.model.kinematics import GimbalLockError
+from rov_adaptive_control.sim.closed_loop import simulate
 from rov_adaptive_control.sim.reference import make_path
+from rov_adaptive_control.sim.scenario import Scenario
 
 H = 0.05
 ETA = np.array([1.0, 2.0, 3.0, 0.01, -0.02, 0.5])
@@ -520,3 +522,43 @@ def test_health_levels_and_notes():
     level, notes, items = sup.health(0.0)
     assert level == ERROR and notes[0] == "FAILSAFE: test"
     assert ("armed", False) in items and ("failsafe", "test") in items
+
+
+# --- the offline simulator runs the same rules ------------------------------------------------------
+
+def test_simulate_saturates_as_the_supervisor_and_counts_it():
+    scenario = Scenario(duration_s=5.0, initial_offset=(0.5, -0.3, 0.2, 0.05, -0.05, 0.1))
+    free = simulate(scenario, ControllerConfig("DAC").build(H),
+                    limits=SafetyLimits(tau_max=(1e9,) * 6))
+    clamped = simulate(scenario, ControllerConfig("DAC").build(H),
+                       limits=SafetyLimits(tau_max=(100.0,) * 6))
+    assert free.metrics["saturated_samples"] == 0 and np.abs(free.tau).max() > 100.0
+    assert np.abs(clamped.tau).max() == 100.0
+    assert clamped.metrics["saturated_samples"] == int(np.sum(np.any(
+        np.abs(clamped.tau) == 100.0, axis=1)))
+    assert clamped.failsafe is None and clamped.metrics["bounded"]
+
+
+def test_a_failsafe_ends_an_offline_run_as_its_divergence():
+    scenario = Scenario(duration_s=5.0, initial_offset=(0.5, -0.3, 0.2, 0.05, -0.05, 0.1))
+    result = simulate(scenario, ControllerConfig("DAC", gamma=100.0).build(H),
+                      limits=SafetyLimits(max_estimate_deviation=1.0))
+    assert "estimates diverged" in result.failsafe
+    assert not result.metrics["bounded"]
+    assert result.metrics["diverged_at_s"] == result.metrics["steps"] * H
+    assert 0 < result.metrics["steps"] < scenario.steps
+
+
+def test_rov_sim_run_takes_tau_max(tmp_path):
+    import json
+
+    from rov_adaptive_control.cli.sim import main
+
+    args = ["run", "--duration", "2", "--initial-offset", "0.5", "0", "0", "0", "0", "0",
+            "--quiet"]
+    assert main(args + ["--tau-max", "100", "--out", str(tmp_path / "a")]) == 0
+    assert main(args + ["--out", str(tmp_path / "b")]) == 0
+    clamped, default = (json.loads((tmp_path / d / "metrics.json").read_text())
+                        for d in ("a", "b"))
+    assert clamped["saturated_samples"] > default["saturated_samples"]
+    assert main(args + ["--tau-max", "-1", "--out", str(tmp_path / "c")]) == 2
