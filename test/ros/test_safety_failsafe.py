@@ -71,7 +71,10 @@ def test_stale_odometry_gives_zero_wrench_error_and_latches_until_rearmed(
     # ~/arm does; the next sample is controlled again (state published, wrench non-zero).
     response = arm(spinner, driver.node)
     assert response.success, response.message
-    tau, state = driver.step()
+    _tau, state = driver.step()
+    # From the state: the stop wrenches sent while latched (every h) carry t_4 as well, and
+    # one of them may be the last wrench stamped t_4 when the driver looks.
+    tau = rc.status_vector(state, "tau_out", 6)
     assert np.any(tau != 0.0) and np.all(np.isfinite(tau)) and state["sample"] == "4"
     assert node.counters["arms"] == 1 and node.counters["arm_refusals"] == 1
     with capsys.disabled():
@@ -185,7 +188,7 @@ def test_killed_plant_failsafe_others_alive_restarted_plant_picked_up_after_rear
     assert controller.failsafe is not None            # still latched
     response = arm(spinner, test)
     assert response.success, response.message
-    armed_at = controller._last_answer[0]
+    armed_at = controller.supervisor.last_answered
     inbox.wait(lambda _: controller.counters["samples"] >= 40 + 100, timeout=120,
                what="100 controlled samples after the re-arm")
     truth = [m for m in inbox.get("truth")[n_truth:]]
@@ -209,7 +212,7 @@ def test_runaway_estimates_trip_the_failsafe_and_keep_the_last_good_ones(
         if c.node.failsafe is not None:
             break
     assert "estimates diverged" in c.node.failsafe and c.node.counters["law_errors"] == 1
-    assert c.node._estimate_deviation() <= 1.0          # the step that crossed was undone
+    assert c.node.supervisor.estimate_deviation() <= 1.0   # the step that crossed was undone
     assert np.all(c.taus()[-1] == 0.0)
 
 
@@ -221,7 +224,7 @@ def test_silence_after_the_plant_finished_is_not_a_fault(controller_in_process, 
     if finished:
         c.node._on_diagnostics(DiagnosticArray(status=[rc.status(
             "plant_sim", DiagnosticStatus.OK, "finished", [("finished", True)])]))
-    c.node._last_input_wall_s -= 10.0          # ten seconds without odometry, as if waited
+    c.node._wall_s = lambda: time.monotonic() + 10.0   # ten seconds without odometry
     c.node._on_watchdog()
     assert (c.node.failsafe is None) == finished
     if finished:

@@ -42,7 +42,7 @@ def test_non_finite_odometry_is_refused_and_leaves_the_law_alone(controller_in_p
     c = controller_in_process()
     for n in range(3):
         c.sample(n)
-    U, answered = c.node.law.U.copy(), c.node._last_answer
+    U, answered = c.node.law.U.copy(), c.node.supervisor.last_answered
     msg = c.odometry_msg(3)
     if field == "position.x":
         msg.pose.pose.position.x = bad
@@ -60,7 +60,7 @@ def test_non_finite_odometry_is_refused_and_leaves_the_law_alone(controller_in_p
     c.node._on_odometry(msg)
     assert c.node.counters["refused_non_finite"] == 1
     np.testing.assert_array_equal(c.node.law.U, U)
-    assert c.node._last_answer is answered and len(c.wrenches) == 3
+    assert c.node.supervisor.last_answered == answered and len(c.wrenches) == 3
     level, message, _ = c.node.health()
     assert level == DiagnosticStatus.WARN and "1 inputs refused" in message
     assert_safe(c.taus(c.sample(3)))                 # the good sample 3 is still taken

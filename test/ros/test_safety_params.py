@@ -101,3 +101,20 @@ def test_sros2_policy_lets_only_the_controller_publish_the_wrench_and_only_tunin
     callers = {p for p, e in enclaves.items() if tuning & allowed(e, "services", "request")}
     assert callers == {"/rov/tuning"}
     assert tuning <= allowed(enclaves["/rov/controller"], "services", "reply")
+
+
+def test_the_nodes_limits_reach_its_supervisor(controller_in_process):
+    """Defaults equal SafetyLimits(); a timeout set takes effect at once, tau_max (a live
+    parameter, like the gains) at the next sample."""
+    from rov_adaptive_control.control.safety_limits import SafetyLimits
+
+    c = controller_in_process()
+    assert c.node.supervisor.limits == SafetyLimits()
+    results = c.node.set_parameters([Parameter("odometry_timeout_s", value=0.5),
+                                     Parameter("tau_max", value=[5.0] * 6)])
+    assert all(r.successful for r in results)
+    assert c.node.supervisor.limits.odometry_timeout_s == 0.5
+    assert c.node.supervisor.limits.tau_max == SafetyLimits().tau_max
+    c.sample(0, eta=c.path.sample(0.0).eta_r + 0.1)
+    assert c.node.supervisor.limits.tau_max == (5.0,) * 6
+    assert c.node.counters["saturated"] == 1 and c.node.counters["parameter_sets"] == 1
