@@ -91,7 +91,8 @@ def test_relay_faults_in_lockstep_are_absorbed_by_republish(spinner, inbox, caps
 def test_relay_faults_in_realtime_stay_safe_and_bounded(spinner, inbox, capsys):
     """Real time: drops and delays are lost samples (gaps), the plant gets no wrench stamped
     t_n for them (stale_wrench_policy zero). Wall timing depends on the machine's load, so
-    only safety and the note's boundedness are asserted; the error is reported."""
+    only safety and boundedness (docs/equations.md, 3. Simulation and metrics) are
+    asserted; the error is reported."""
     r, c, p, errors = run_loop_with_relay(
         spinner, inbox, "realtime", 15.0,
         controller_overrides=[("input_timeout_samples", 10)])   # a lossy link
@@ -103,7 +104,7 @@ def test_relay_faults_in_realtime_stay_safe_and_bounded(spinner, inbox, capsys):
     assert r["dropped"] > 0.2 * r["received"] and r["reordered"] > 0
     assert c["gaps"] > 0 and c["stale"] > 0 and c["law_errors"] == 0
     assert p["late_wrenches"] >= r["dropped"]
-    assert max(errors) < 100.0                 # bounded in the note's sense
+    assert max(errors) < 100.0                 # bounded: every error below 100
 
 
 @pytest.mark.timeout(150)
