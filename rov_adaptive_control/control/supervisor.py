@@ -37,11 +37,11 @@ hold, how often to answer a repeat) in offer_odometry / offer_references / clock
 the law's output in step, those on wall time in tick and arm.
 """
 import math
-from operator import le
 from typing import Callable, NamedTuple, Optional
 
 import numpy as np
 
+from rov_adaptive_control.compilation import kernel
 from rov_adaptive_control.control.safety_limits import SafetyLimits
 from rov_adaptive_control.model.kinematics import GimbalLockError
 
@@ -63,6 +63,24 @@ ESTIMATE_WARN_NORM = 1e3
 # (_estimates_surely_within).
 _BOUND_MARGIN = 1.0 - 1e-9
 LAW_FAILURES = (GimbalLockError, ValueError, FloatingPointError)
+
+
+def surely_within(tau, tau_max, U, U_norm2_max: float) -> int:
+    """0 when every |tau_i| <= tau_max_i and ||U||_F^2 <= U_norm2_max (both finite), 1 when
+    a component of tau is beyond (or NaN), 2 when only U is beyond (or not finite): the one
+    check of every sample's output, compiled with the law's kernels when numba is enabled.
+
+    tau, tau_max : (6,) N and N m; U : the estimates (n_blocks, 6, 6) or an empty array."""
+    if not np.all(np.abs(tau) <= tau_max):
+        return 1
+    if not np.sum(U * U) <= U_norm2_max:
+        return 2
+    return 0
+
+
+surely_within = kernel(surely_within)
+NO_ESTIMATES = np.zeros((0, 6, 6))
+NO_TAU = np.zeros(6)
 
 
 class Answer(NamedTuple):
@@ -101,6 +119,7 @@ class Supervisor:
         if not (math.isfinite(h_s) and h_s > 0.0):
             raise ValueError(f"Supervisor h_s must be finite and > 0 s, got {h_s!r}")
         self.h_s = float(h_s)
+        surely_within(NO_TAU, NO_TAU, NO_ESTIMATES, 0.0)   # loaded (compiled) now, not mid-run
         self.limits = limits
         self.law = law
         self.wait_for_clock = bool(wait_for_clock)
@@ -150,7 +169,6 @@ class Supervisor:
         limits.validate()
         self._limits = limits
         self.tau_max = np.array(limits.tau_max)
-        self._tau_max_list = list(limits.tau_max)
         self._U0_gains = None           # _estimates_surely_within's bound, on first use
 
     @property
@@ -269,31 +287,54 @@ class Supervisor:
         return answers
 
     def step(self, n: int, eta_m, nu_m, ref_n, ref_n1) -> Answer:
-        """Sample n with all its inputs: the stale-input rules, the failsafe, the law, its
-        faults and saturation. The offline simulator calls this at every sample.
+        """Sample n with all its inputs, as it comes from messages: the stale-input rules,
+        the parameter hook and the gap rule, then `control`, timed for the overrun check.
 
         eta_m, nu_m : (6,) measured state; ref_n, ref_n1 : references at t_n and t_(n+1).
         """
         self._check_staleness(n)
-        if self.failsafe is not None:
-            return self._answer_zero(n)
-        if self._before_step is not None:
-            self._before_step()         # may replace the law or the limits
-        law = self._law
-        counters = self.counters
-        if self._last_stepped is not None and n != self._last_stepped + 1:
-            counters["gaps"] += 1
-            self._forget_history()      # freeze the estimates over the gap (no p_bar jump)
+        if self.failsafe is None:
+            if self._before_step is not None:
+                self._before_step()     # may replace the law or the limits
+            if self._last_stepped is not None and n != self._last_stepped + 1:
+                self.counters["gaps"] += 1
+                self._forget_history()  # freeze the estimates over the gap (no p_bar jump)
         timer = self._timer
         started = timer() if timer is not None else 0.0
+        answer = self.control(n, eta_m, nu_m, ref_n, ref_n1)
+        # References before t_n are never needed again (failsafe answers included, so that
+        # a long failsafe does not pile them up).
+        self._forget_references_before(n)
+        if timer is not None and answer.kind == CONTROL:
+            elapsed = timer() - started
+            if elapsed > self.h_s:
+                self.counters["overruns"] += 1
+                self._event("overrun", f"overrun: step {n} took {elapsed * 1e3:.1f} ms > h = "
+                                       f"{self.h_s * 1e3:g} ms (overruns: "
+                                       f"{self.counters['overruns']})")
+        return answer
+
+    def control(self, n: int, eta_m, nu_m, ref_n, ref_n1) -> Answer:
+        """The law's step of sample n under the output rules: a zero answer while tripped;
+        a failed law, a non-finite wrench or estimate, or a runaway estimate trips (the
+        estimates are left as they were before the step); the wrench is clamped to
+        +-tau_max and the clamped one fed back as p_bar's tau_(n-1). The offline simulator
+        calls this at every sample: its samples come in order, once each, with no messages.
+        """
+        if self.failsafe is not None:
+            return self._answer_zero(n)
+        law = self._law
+        counters = self.counters
         U_before = law.U.copy() if self._has_estimates else None
         try:
             tau = law.step(n * self.h_s, eta_m, nu_m, ref_n, ref_n1)
-            # |tau_i| <= tau_max_i on Python floats (a sixth of numpy's cost on 6 values);
-            # False for NaN as well.
-            within = all(map(le, map(abs, tau.tolist()), self._tau_max_list))
-            fault = "" if within and self._estimates_surely_within() else \
-                self._law_fault(tau)
+            if self._has_estimates:
+                if self._U0_gains is not law.gains:
+                    self._cache_initial_estimates()
+                code = surely_within(tau, self.tau_max, law.U, self._quick_bound2)
+            else:
+                code = surely_within(tau, self.tau_max, NO_ESTIMATES, 0.0)
+            fault = self._law_fault(tau) if code else ""
         except LAW_FAILURES as exc:
             fault = f"the law failed: {exc}"
         if fault:
@@ -303,28 +344,21 @@ class Supervisor:
             self._forget_history()
             self.trip(f"{fault} at n = {n}")
             return self._answer_zero(n)
-        if within:
-            tau_out = tau               # p_bar's tau_(n-1) is already this wrench
-        else:
+        saturated = code == 1
+        if saturated:
             tau_max = self.tau_max
-            tau_out = np.minimum(np.maximum(tau, -tau_max), tau_max)
-            self._set_applied_tau(tau_out)  # p_bar's tau_(n-1) is what the thrusters got
+            tau = np.minimum(np.maximum(tau, -tau_max), tau_max)
+            self._set_applied_tau(tau)  # p_bar's tau_(n-1) is what the thrusters got
             counters["saturated"] += 1
-        self.last_saturated = not within
+        # (else p_bar's tau_(n-1) is already this wrench)
+        self.last_saturated = saturated
         diagnostics = law.last
         branch = diagnostics.tau2_branch
         self.branch_counts[branch] = self.branch_counts.get(branch, 0) + 1
-        self._last_stepped = n
         counters["samples"] += 1
-        answer = self._answer(n, tau_out, CONTROL, not within, diagnostics)
-        if timer is not None:
-            elapsed = timer() - started
-            if elapsed > self.h_s:
-                counters["overruns"] += 1
-                self._event("overrun", f"overrun: step {n} took {elapsed * 1e3:.1f} ms > h = "
-                                       f"{self.h_s * 1e3:g} ms (overruns: "
-                                       f"{counters['overruns']})")
-        return answer
+        self._last_stepped = n
+        self._last_answer = (n, tau)
+        return Answer(n, tau, CONTROL, saturated, diagnostics)
 
     def _check_staleness(self, n: int) -> None:
         """Trip when sample n comes more than input_timeout_samples after the last answer,
@@ -342,21 +376,23 @@ class Supervisor:
 
     def _estimates_surely_within(self) -> bool:
         """True when U is finite and no block can be beyond max_estimate_deviation:
-        max_i ||U_i - U_i(0)||_F <= ||U||_F + ||U(0)||_F, one product per sample instead of a
-        norm per block (the product is NaN or inf when U is not finite). False: look closer."""
+        max_i ||U_i - U_i(0)||_F <= ||U||_F + ||U(0)||_F, one sum per sample instead of a norm
+        per block (NaN or inf when U is not finite). False: look closer."""
         law = self._law
         if not self._has_estimates:
             return True
         if self._U0_gains is not law.gains:
             self._cache_initial_estimates()
-        flat = law.U.ravel()
-        return bool(flat @ flat <= self._quick_bound2)
+        return surely_within(NO_TAU, NO_TAU, law.U, self._quick_bound2) == 0
 
     def _law_fault(self, tau) -> str:
         """'' when the step's wrench tau and the estimates are usable, else why not."""
+        if not np.isfinite(tau).all():
+            return "the law gave a non-finite wrench or estimates"
+        if self._estimates_surely_within():
+            return ""
         law = self._law
-        if not (np.isfinite(tau).all() and (not self._has_estimates
-                                            or np.isfinite(law.U).all())):
+        if not np.isfinite(law.U).all():
             return "the law gave a non-finite wrench or estimates"
         deviation = self.estimate_deviation()
         limit = self._limits.max_estimate_deviation
@@ -382,19 +418,16 @@ class Supervisor:
         deviation = (law.U - law.initial_estimates()).reshape(law.n_blocks, -1)
         return float(np.sqrt(np.max(np.einsum("ki,ki->k", deviation, deviation))))
 
-    def _answer(self, n: int, tau, kind: str, saturated: bool = False, step=None) -> Answer:
-        self._last_answer = (n, tau)
-        # References before t_n are never needed again (failsafe answers included, so that
-        # a long failsafe does not pile them up).
+    def _forget_references_before(self, n: int) -> None:
         refs = self._refs
         if refs:
             for old in [k for k in refs if k < n]:
                 del refs[old]
-        return Answer(n, tau, kind, saturated, step)
 
     def _answer_zero(self, n: int) -> Answer:
         self.counters["failsafe_answers"] += 1
-        return self._answer(n, np.zeros(6), FAILSAFE)
+        self._last_answer = (n, np.zeros(6))
+        return Answer(n, self._last_answer[1], FAILSAFE)
 
     # --- failsafe and arming ----------------------------------------------------------------
     def trip(self, reason: str) -> None:
@@ -425,6 +458,8 @@ class Supervisor:
             return []
         answers = [self._answer_zero(n) for n in sorted(self._odom)]
         self._odom.clear()
+        if answers:
+            self._forget_references_before(answers[-1].n)
         next_n = 0 if self._last_answer is None else self._last_answer[0] + 1
         answers.append(Answer(next_n, np.zeros(6), STOP))
         return answers

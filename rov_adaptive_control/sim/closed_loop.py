@@ -3,7 +3,8 @@
 The ROS nodes run the same objects in the same order, sample by sample:
   1. the plant's true state at t_n is measured (noise drawn, eta then nu),
   2. the law computes tau_n from the measurement and the references at t_n and t_(n+1),
-     through the controller's safety supervisor (control/supervisor.py): tau_n is clamped to
+     through the controller's safety supervisor (control/supervisor.py, Supervisor.control,
+     the rules of the law's output: the input rules concern messages): tau_n is clamped to
      +-tau_max and the clamped wrench is p_bar's tau_(n-1) at the next step,
   3. the plant integrates to t_(n+1) with the applied tau_n held (ZOH).
 A failsafe trip of the supervisor (the law failed, gave a non-finite wrench or estimates, or
@@ -117,7 +118,7 @@ def simulate(scenario: Scenario, law: AdaptiveLaw, progress=None,
             while n < block_end:
                 ref_next = references.sample(n + 1)
                 eta_m, nu_m = plant.measure()
-                answer = supervisor.step(n, eta_m, nu_m, ref, ref_next)
+                answer = supervisor.control(n, eta_m, nu_m, ref, ref_next)
                 if answer.kind != CONTROL:
                     break               # the failsafe tripped: sample n is not controlled
                 series["eta"][n], series["nu"][n] = plant.eta, plant.nu

@@ -373,18 +373,18 @@ def test_a_non_finite_wrench_or_estimate_trips(where, bad):
 
 
 def block_step(block, frobenius):
-    """dU moving one block by the given Frobenius norm."""
+    """dU moving one block by the given Frobenius norm (one entry: the norm is exact)."""
     dU = np.zeros((2, 6, 6))
-    dU[block, 0, 0] = dU[block, 1, 1] = frobenius / np.sqrt(2.0)
+    dU[block, 0, 0] = frobenius
     return dU
 
 
 def test_an_estimate_block_beyond_max_estimate_deviation_trips_and_is_undone():
     sup, _ = make(max_estimate_deviation=10.0)
     feed(sup, 0)
-    sup.law.dU = block_step(1, 10.0 * (1 - 1e-12))          # at the limit, to rounding
+    sup.law.dU = block_step(1, 10.0)                        # at the limit
     assert feed(sup, 1)[0].kind == CONTROL
-    assert sup.estimate_deviation() == pytest.approx(10.0)
+    assert sup.estimate_deviation() == 10.0
     U = sup.law.U.copy()
     sup.law.dU = block_step(1, 1e-6)
     assert feed(sup, 2)[0].kind == FAILSAFE
@@ -469,14 +469,17 @@ def test_nothing_is_answered_before_the_clock_and_a_backward_jump_resets_the_loo
         sup.law.dU = block_step(0, 1.0)
         feed(sup, n)
     assert sup.clock(int(4 * H * 1e9), 0.0) == [] and sup.failsafe is None   # forward
+    assert sup.clock(int(4 * H * 1e9), 0.0) == [] and sup.failsafe is None   # the same
     resets = sup.law.resets
     sup.clock(0, 0.0)
     assert "/clock jumped back" in sup.failsafe and sup.counters["clock_jumps"] == 1
     assert sup.law.resets == resets + 1 and sup.last_answered is None
-    assert feed(sup, 0, with_window=False) == []        # the old time line's windows are gone
-    answer, = sup.offer_references(window(0), 0, 0.0)   # the new run's sample 0 is taken
-    assert answer.n == 0 and answer.kind == FAILSAFE
-    assert sup.arm(0.0)[0] and feed(sup, 1)[0].kind == CONTROL
+    # The old time line is forgotten: its windows (t_3 .. t_12 were held) and its answers.
+    assert sup.offer_odometry(3, ETA, NU, 0.0) == []
+    assert sup.offer_odometry(0, ETA, NU, 0.0) == []        # not stale: it waits
+    answers = sup.offer_references(window(0), 0, 0.0)
+    assert [(a.n, a.kind) for a in answers] == [(0, FAILSAFE), (3, FAILSAFE)]
+    assert sup.arm(0.0)[0] and feed(sup, 4)[0].kind == CONTROL
 
 
 def test_before_step_runs_at_each_law_step_and_may_swap_the_law():
