@@ -47,6 +47,8 @@ LAW_FLAGS = (
     Flag(LAW("dead_zone"), "--dead-zone"),
     Flag(LAW("enforce_sampling_conditions"), "--allow-unstable-gains", switch="negate"),
 )
+# The controller node's saturation, which rov-sim's supervisor applies as the node does.
+LIMIT_FLAGS = (Flag(LAW("tau_max"), "--tau-max", broadcast=True),)
 DESIGN_FLAG = Flag(LAW("design"), "--design", extra_choices=BASELINE_DESIGNS,
                    extra_help="or a non-adaptive baseline: " + ", ".join(BASELINE_DESIGNS))
 
@@ -73,8 +75,8 @@ def controller_from(args, design: str):
 
 
 def limits_from(args) -> SafetyLimits:
-    tau_max = _vector6(args.tau_max, "tau-max")
-    return SafetyLimits() if tau_max is None else SafetyLimits(tau_max=tuple(tau_max))
+    """The supervisor's limits: the flags', the node's defaults for the rest."""
+    return SafetyLimits(**flag_values(LIMIT_FLAGS, args))
 
 
 def _run_one(scenario, config, quiet: bool, label: str, limits=SafetyLimits()):
@@ -165,9 +167,7 @@ def build_parser() -> argparse.ArgumentParser:
                               formatter_class=HELP_FORMATTER)
     DESIGN_FLAG.add_to(run)
     _add_scenario_arguments(run)
-    run.add_argument("--tau-max", type=float, nargs="+",
-                     help="saturation |tau_i| <= tau_max, N (x3) and N m (x3): 1 or 6 numbers "
-                     "(default the controller node's tau_max, 1e4 each)")
+    add_flags(run, LIMIT_FLAGS)
     run.set_defaults(handler=command_run)
     compare = commands.add_parser("compare", help="DAC and DAAC on the same scenario and seed",
                                   formatter_class=HELP_FORMATTER)
