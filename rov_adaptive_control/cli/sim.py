@@ -47,8 +47,13 @@ LAW_FLAGS = (
     Flag(LAW("dead_zone"), "--dead-zone"),
     Flag(LAW("enforce_sampling_conditions"), "--allow-unstable-gains", switch="negate"),
 )
-# The controller node's saturation, which rov-sim's supervisor applies as the node does.
-LIMIT_FLAGS = (Flag(LAW("tau_max"), "--tau-max", broadcast=True),)
+# The controller node's limits that act offline, where rov-sim's supervisor applies them as
+# the node does: the saturation and the runaway bound of the estimates (the input ranges and
+# the timeouts concern messages and wall time).
+LIMIT_FLAGS = (
+    Flag(LAW("tau_max"), "--tau-max", broadcast=True),
+    Flag(LAW("max_estimate_deviation"), "--max-estimate-deviation"),
+)
 DESIGN_FLAG = Flag(LAW("design"), "--design", extra_choices=BASELINE_DESIGNS,
                    extra_help="or a non-adaptive baseline: " + ", ".join(BASELINE_DESIGNS))
 

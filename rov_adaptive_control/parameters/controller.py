@@ -1,25 +1,40 @@
 """The parameters of adaptive_controller (ros/nodes/controller.py), and the ControllerConfig
 they make.
 
-Each value is checked here on its own (type, length, range, one of). What ties the values
-together is checked by the core when the node builds the law from them: the gains' symmetry
-and definiteness (control/gains.py), DAC's sampling conditions (42)-(43) at the running h,
-h sigma < 1 (control/robust.py). The one relation of this node's interface is the number of
-gamma values for the design.
+Each law parameter's value is checked here on its own (type, length, range, one of). What
+ties the values together is checked by the core when the node builds the law from them: the
+gains' symmetry and definiteness (control/gains.py), DAC's sampling conditions (42)-(43) at
+the running h, h sigma < 1 (control/robust.py). The one relation of this node's interface is
+the number of gamma values for the design.
+
+The safety limits (tau_max, the timeouts, the input ranges, max_estimate_deviation) are the
+supervisor's: each declaration takes its type, default and range from
+control/safety_limits.py and hands a value to that module's limit_value, the one check of a
+limit (a SafetyLimits built in Python must be refused as a set is, and the control layer
+imports no declaration); this module only adds what ROS needs: description, unit, live and
+the lock.
 """
+from dataclasses import fields
+from functools import partial
+
 from rov_adaptive_control.control.config import ControllerConfig
 from rov_adaptive_control.control.gains import DAAC_BLOCKS, DAC_BLOCKS, TAU2_RULES
 from rov_adaptive_control.control.laws import DESIGNS
 from rov_adaptive_control.control.robust import RobustAdaptation
+from rov_adaptive_control.control.safety_limits import (LIMIT_RANGES, TAU_MAX_LENGTH,
+                                                        SafetyLimits, limit_value)
 from rov_adaptive_control.parameters.common import (BIG, H_S, ODOMETRY_TOPIC, STATE_TOPIC,
                                                     WINDOW_TOPIC, WRENCH_TOPIC)
 from rov_adaptive_control.parameters.declaration import (BOOL, DOUBLE, DOUBLE_ARRAY, INTEGER,
                                                          STRING, NodeParameters,
                                                          ParameterDeclaration)
 
-# The offline simulator's defaults: the source of the law parameters' defaults.
+# The offline simulator's defaults: the source of the law parameters' defaults; the
+# supervisor's: the source of the limits' defaults, ranges and check.
 CONFIG = ControllerConfig()
 ROBUST = CONFIG.robust
+LIMITS = SafetyLimits()
+SAFETY_FIELDS = {f.name: f.type for f in fields(SafetyLimits)}
 GAIN_MAX = 1e9
 LOCK = "lock_safety_limits"
 BLOCKS = {"DAC": DAC_BLOCKS, "DAAC": DAAC_BLOCKS}
@@ -38,6 +53,22 @@ def _gamma_fits_the_design(values: dict) -> None:
 
 
 P = ParameterDeclaration
+# The ROS type of each limit, from the type of its SafetyLimits field.
+_LIMIT_KINDS = {tuple: DOUBLE_ARRAY, int: INTEGER, float: DOUBLE}
+
+
+def _limit(name: str, description: str, unit: str) -> ParameterDeclaration:
+    """The declaration of the supervisor's limit `name`: its type, default and range are
+    SafetyLimits' and LIMIT_RANGES' (control/safety_limits.py) and its check is the core's
+    limit_value; live, and read-only when lock_safety_limits is true."""
+    kind = _LIMIT_KINDS[SAFETY_FIELDS[name]]
+    default = getattr(LIMITS, name)
+    return P(name, kind, list(default) if kind == DOUBLE_ARRAY else default, description,
+             unit=unit, bounds=LIMIT_RANGES[name],
+             lengths=(TAU_MAX_LENGTH,) if kind == DOUBLE_ARRAY else (), live=True,
+             locked_by=LOCK, validator=partial(limit_value, name))
+
+
 ADAPTIVE_CONTROLLER = NodeParameters("adaptive_controller", (
     P(LOCK, BOOL, False, "true: tau_max, the input timeouts and the input ranges are "
       "read-only for this run (set at start only)"),
@@ -65,38 +96,34 @@ ADAPTIVE_CONTROLLER = NodeParameters("adaptive_controller", (
     P("dead_zone", DOUBLE, ROBUST.dead_zone, "robust adaptation: no update while |nu~| (the "
       "norm of the 6-vector) is below this; 0 = off", unit="m/s and rad/s",
       bounds=(0.0, BIG), live=True),
-    P("tau_max", DOUBLE_ARRAY, [1e4] * 6, "saturation |tau_i| <= tau_max[i]; the wrench is "
-      "clamped", unit="N (X, Y, Z), N m (K, M, N)", bounds=(0.0, BIG), lengths=(6,),
-      live=True, locked_by=LOCK),
+    _limit("tau_max", "saturation |tau_i| <= tau_max[i]; the wrench is clamped",
+           "N (X, Y, Z), N m (K, M, N)"),
     P("enforce_sampling_conditions", BOOL, CONFIG.enforce_sampling_conditions, "DAC refuses "
       "gains that break (42)-(43) for h"),
-    P("input_timeout_samples", INTEGER, 3, "failsafe when the odometry skips more than this "
-      "many samples (mission time)", unit="samples", bounds=(1, 1000000), live=True,
-      locked_by=LOCK),
-    P("reference_timeout_samples", INTEGER, 8, "failsafe when the newest reference window is "
-      "older than this many samples at t_n (mission time); 8 = a 10-sample window less the "
-      "two samples the law needs, so that a reference node lagging within its window is not "
-      "a fault", unit="samples", bounds=(1, 1000000), live=True, locked_by=LOCK),
-    P("odometry_timeout_s", DOUBLE, 2.0, "failsafe when no new odometry sample came for this "
-      "long (wall time, steady clock)", unit="s", bounds=(1e-3, 3600.0), live=True,
-      locked_by=LOCK),
-    P("reference_timeout_s", DOUBLE, 2.0, "failsafe when odometry n waited this long (wall "
-      "time) for the reference at t_n and t_(n+1)", unit="s", bounds=(1e-3, 3600.0),
-      live=True, locked_by=LOCK),
-    P("max_abs_position_m", DOUBLE, 1e7, "odometry / reference positions beyond +-this (NED) "
-      "are refused", unit="m", bounds=(1.0, BIG), live=True, locked_by=LOCK),
-    P("max_abs_velocity", DOUBLE, 1e3, "odometry body velocities and reference rates beyond "
-      "+-this are refused", unit="m/s, rad/s", bounds=(1e-3, BIG), live=True, locked_by=LOCK),
-    P("max_estimate_deviation", DOUBLE, 1e6, "failsafe when an estimate block moved more than "
-      "this (Frobenius) from its initial value: runaway adaptation, whose clamped wrench "
-      "would be bounded but meaningless", unit="units of the block's entries",
-      bounds=(1.0, BIG), live=True, locked_by=LOCK),
+    _limit("input_timeout_samples", "failsafe when the odometry skips more than this many "
+           "samples (mission time)", "samples"),
+    _limit("reference_timeout_samples", "failsafe when the newest reference window is older "
+           "than this many samples at t_n (mission time); 8 = a 10-sample window less the two "
+           "samples the law needs, so that a reference node lagging within its window is not a "
+           "fault", "samples"),
+    _limit("odometry_timeout_s", "failsafe when no new odometry sample came for this long "
+           "(wall time, steady clock)", "s"),
+    _limit("reference_timeout_s", "failsafe when odometry n waited this long (wall time) for "
+           "the reference at t_n and t_(n+1)", "s"),
+    _limit("max_abs_position_m", "odometry / reference positions beyond +-this (NED) are "
+           "refused", "m"),
+    _limit("max_abs_velocity", "odometry body velocities and reference rates beyond +-this are "
+           "refused", "m/s, rad/s"),
+    _limit("max_estimate_deviation", "failsafe when an estimate block moved more than this "
+           "(Frobenius) from its initial value: runaway adaptation, whose clamped wrench would "
+           "be bounded but meaningless", "units of the block's entries"),
     ODOMETRY_TOPIC,
     WINDOW_TOPIC,
     WRENCH_TOPIC,
     STATE_TOPIC,
 ), relations=(_gamma_fits_the_design,))
 
+# What lock_safety_limits makes read-only: the fields of SafetyLimits.
 SAFETY_LIMITS = ADAPTIVE_CONTROLLER.locked_by(LOCK)
 
 

@@ -3,7 +3,10 @@
 A declaration holds everything every front end needs: the name, the type, the default, the
 unit, the range, the description, whether it is live, and the per-value rule (type, length,
 finite, range, one of, and an optional extra check). `validate` is that rule: it returns the
-value as the node uses it or raises ValueError naming the parameter and the value.
+value as the node uses it or raises ValueError naming the parameter and the value. Where the
+core owns a value's rule (the supervisor's limits), the declaration takes default and range
+from the core and `validate` hands the value to the core's check (`validator`), so that the
+value is checked in one place.
 
 Rules that tie several values together belong to the core when the core has them (the DAC
 sampling conditions (42)-(43), symmetry and positive definiteness of the gains, h sigma < 1);
@@ -75,6 +78,11 @@ class ParameterDeclaration:
     rule : text of a rule that involves other values and is enforced by the core or by the
     node's relations (shown in the descriptor and the README). check : an extra per-value
     rule, value -> "" or what is wrong with it; check_text says it in words.
+    validator : the core's check of a value the core owns (the supervisor's limits,
+    control/safety_limits.py:limit_value), value -> the value as the core keeps it, or
+    ValueError naming the parameter and the value. It is then the value's only check: the
+    declaration's own type, length, finite and range checks are not run, and kind, bounds and
+    lengths only describe the core's rule (descriptor, README, --help, YAML).
     """
     name: str
     kind: str
@@ -89,6 +97,7 @@ class ParameterDeclaration:
     rule: str = ""
     check: Optional[Callable] = None
     check_text: str = ""
+    validator: Optional[Callable] = None
 
     @property
     def read_only(self) -> bool:
@@ -132,6 +141,9 @@ class ParameterDeclaration:
             if self.default is None:
                 return None
             raise ValueError(f"{self.name} must be set ({_KIND_TEXT[self.kind]}), got None")
+        if self.validator is not None:
+            value = self.validator(value)
+            return list(value) if self.is_array else value
         value = self._typed(value)
         if self.is_array:
             if self.lengths and len(value) not in self.lengths:

@@ -8,16 +8,18 @@ import math
 import subprocess
 import sys
 import textwrap
+from dataclasses import fields
 from pathlib import Path
 
 import pytest
 
 from rov_adaptive_control.control.config import ControllerConfig
+from rov_adaptive_control.control.safety_limits import LIMIT_RANGES, SafetyLimits, limit_value
 from rov_adaptive_control.model.vehicle import NoiseParams, PlantParams
 from rov_adaptive_control.parameters.catalogue import NODES, node_parameters
 from rov_adaptive_control.parameters.common import H_S
 from rov_adaptive_control.parameters.controller import (ADAPTIVE_CONTROLLER, LAW_PARAMETERS,
-                                                        controller_config)
+                                                        SAFETY_LIMITS, controller_config)
 from rov_adaptive_control.parameters.declaration import (BOOL, DOUBLE, DOUBLE_ARRAY, INTEGER,
                                                          KINDS, STRING, STRING_ARRAY,
                                                          NodeParameters, ParameterDeclaration,
@@ -151,6 +153,62 @@ def test_core_dataclass_defaults_are_the_declared_ones():
     assert set(LAW_PARAMETERS) <= set(ADAPTIVE_CONTROLLER.names())
 
 
+def test_the_limit_declarations_are_the_supervisors_limits():
+    """The limits are declared once, in control/safety_limits.py: each of the node's limit
+    parameters has the type, default and range of its SafetyLimits field and is checked by
+    limit_value; the lock covers exactly those fields. Fails when the two drift apart."""
+    names = [f.name for f in fields(SafetyLimits)]
+    assert list(SAFETY_LIMITS) == names and list(LIMIT_RANGES) == names
+    kinds = {tuple: DOUBLE_ARRAY, int: INTEGER, float: DOUBLE}
+    for f in fields(SafetyLimits):
+        d = ADAPTIVE_CONTROLLER[f.name]
+        default = getattr(SafetyLimits(), f.name)
+        assert d.kind == kinds[f.type], f.name
+        assert (tuple(d.default) if d.is_array else d.default) == default, f.name
+        assert type(d.default[0] if d.is_array else d.default) is \
+            type(default[0] if d.is_array else default), f.name
+        assert d.bounds == LIMIT_RANGES[f.name], f.name
+        assert d.lengths == ((len(default),) if d.is_array else ()), f.name
+        assert d.validator.func is limit_value and d.validator.args == (f.name,), f.name
+        assert d.live and d.locked_by == "lock_safety_limits", f.name
+
+
+def _limit_cases():
+    """(name, value, valid) at and just beyond each end of each limit's range, not finite and
+    of a wrong type; tau_max's as its last element."""
+    for name, (lo, hi) in LIMIT_RANGES.items():
+        count = isinstance(lo, int)
+        step = 1 if count else max(abs(hi), 1.0) * 1e-6
+        cases = [(lo, True), (hi, True), (lo - step, False), (hi + step, False), ("3", False),
+                 (True, False)] + ([(2.5, False)] if count else [(math.nan, False),
+                                                                  (math.inf, False)])
+        for value, valid in cases:
+            yield name, ([float(lo)] * 5 + [value] if name == "tau_max" else value), valid
+
+
+@pytest.mark.parametrize("name, value, valid", list(_limit_cases()))
+def test_a_limit_is_judged_by_one_rule_as_a_parameter_and_as_a_safety_limit(name, value,
+                                                                             valid):
+    """The declaration's verdict on a value is SafetyLimits.validate's, message included."""
+    declaration = ADAPTIVE_CONTROLLER[name]
+    try:
+        SafetyLimits(**{name: value}).validate()
+        core = None
+    except ValueError as exc:
+        core = str(exc)
+    try:
+        accepted = declaration.validate(value)
+        parameter = None
+    except ValueError as exc:
+        parameter = str(exc)
+    assert parameter == core
+    assert (core is None) == valid, core
+    if valid:
+        assert accepted == value and type(accepted) is type(declaration.default)
+    else:
+        assert name in core and (repr(value) in core or repr(value[-1]) in core), core
+
+
 def test_tap_defaults_are_the_topic_selection_defaults():
     pytest.importorskip("yaml")
     from rov_adaptive_control.io.recording import TopicSelection
@@ -195,11 +253,12 @@ def _flag_defaults(flags, parser_args):
 
 def test_rov_sim_flags_default_to_the_declarations_and_help_shows_them(capsys, monkeypatch):
     monkeypatch.setenv("COLUMNS", "1000")   # one line per option in the help
-    from rov_adaptive_control.cli.sim import (DESIGN_FLAG, LAW_FLAGS, SCENARIO_FLAGS,
-                                              build_parser)
+    from rov_adaptive_control.cli.sim import (DESIGN_FLAG, LAW_FLAGS, LIMIT_FLAGS,
+                                              SCENARIO_FLAGS, build_parser, limits_from)
 
     args = build_parser().parse_args(["run", "--out", "x"])
-    flags = SCENARIO_FLAGS + LAW_FLAGS + (DESIGN_FLAG,)
+    assert limits_from(args) == SafetyLimits()
+    flags = SCENARIO_FLAGS + LAW_FLAGS + LIMIT_FLAGS + (DESIGN_FLAG,)
     for flag in flags:
         declared = node_parameters("plant_sim" if flag in SCENARIO_FLAGS
                                    else "adaptive_controller")[flag.parameter.name]

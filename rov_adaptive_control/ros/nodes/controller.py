@@ -29,10 +29,11 @@ that also carries the string-valued tau2 branch (a Float64MultiArray could not).
 
 Live parameters (on-set callback): each value is checked by its declaration
 (rov_adaptive_control.parameters.controller: type, length, range, one of, gamma's count for the
-design), the set is merged with the current values and a candidate law is built by the core
-(ControllerConfig.build: symmetry, definiteness, (42)-(43) for DAC at the running h); on any
-ValueError the set is refused with that reason and nothing changes. A valid
-set is applied at the start of the next sample: gains via law.set_gains (estimates kept);
+design; a safety limit by the supervisor's own rule, control/safety_limits.py:limit_value, to
+which its declaration hands it), the set is merged with the current values and a candidate
+law is built by the core (ControllerConfig.build: symmetry, definiteness, (42)-(43) for DAC at
+the running h); on any ValueError the set is refused with that reason and nothing changes. A
+valid set is applied at the start of the next sample: gains via law.set_gains (estimates kept);
 a change of `design` switches to a new law of that design with fresh initial estimates
 (U_i = 0, DAAC U_16 = M_lower) and no history, logged and counted in the diagnostics. The
 safety limits other than tau_max take effect at once.
