@@ -143,15 +143,15 @@ class ComputedTorque:
 
 @dataclass(frozen=True)
 class BaselineConfig:
-    """Which baseline, tuned how; build(h_s) mirrors simulation.ControllerConfig.build.
+    """Which baseline, tuned how; build(h_s) mirrors control/config.py ControllerConfig.build.
 
     PID : per DOF a critically damped (zeta) second-order loop of natural frequency
     omega_n on the nominal M: K_P = M_n omega^2, K_D = 2 zeta omega M_n, K_I = K_P omega /
     integral_ratio, with omega = min(omega_n, omega_h_max / h) per DOF so that omega h stays small
     for the forward-Euler integral and the ZOH. integral_limit_N : (6,) anti-windup bound.
     CT : K_p = kp_h / h I and K_v = kv_h M_n / h. kp_h = kv_h = 1 (the adaptive laws' scaled
-    choice with M_n for M_lower) is deadbeat and, measured, diverges with the note's noise
-    at h = 0.05 s; 0.5 is the default.
+    choice with M_n for M_lower) is deadbeat and, measured, diverges with the case study's
+    measurement noise (docs/equations.md §3) at h = 0.05 s; 0.5 is the default.
     """
     design: str = "PID"
     omega_n: tuple = (2.0, 2.0, 2.0, 4.0, 4.0, 4.0)
