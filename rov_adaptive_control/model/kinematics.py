@@ -4,8 +4,9 @@ eta = [x, y, z, phi, theta, psi]: position in the earth frame (NED, m) and zyx E
 angles (rad). nu = [u, v, w, p, q, r]: body velocity, m/s and rad/s, FRD.
 
 R_zyx, T and T^-1 are each written once, as kernels (rov_adaptive_control.compilation) that
-fill a block of a given array: J, J^-1, the compiled control laws and the plant all call
-them. One gimbal-lock rule, pitch_is_locked, refuses T near theta = +-pi/2.
+fill a block of a given array: J, J^-1 (one pose or N poses at once), the compiled control
+laws and the plant (model.fossen.state_derivative) all call them. One gimbal-lock rule,
+pitch_is_locked, refuses T near theta = +-pi/2.
 """
 import math
 
@@ -93,6 +94,22 @@ def write_rate_inverse(c: tuple, out, row: int, col: int) -> None:
     out[row + 2, col], out[row + 2, col + 1], out[row + 2, col + 2] = 0.0, -sphi, cth * cphi
 
 
+def write_jacobian(c: tuple, out) -> None:
+    """J = diag(R_zyx, T) (Fossen eq. 2.40) into out (6, 6), zeros off the diagonal blocks;
+    c = trig(phi, theta, psi). No gimbal-lock check: callers apply pitch_is_locked."""
+    out[:, :] = 0.0
+    write_rotation(c, out, 0, 0, False)
+    write_rates(c, out, 3, 3)
+
+
+def write_jacobian_inverse(c: tuple, out) -> None:
+    """J^-1 = diag(R_zyx^T, T^-1) (Fossen eqs. 2.18, 2.30) into out (6, 6), zeros off the
+    diagonal blocks; c = trig(phi, theta, psi). Defined at every angle (no check)."""
+    out[:, :] = 0.0
+    write_rotation(c, out, 0, 0, True)
+    write_rate_inverse(c, out, 3, 3)
+
+
 def jacobians(eta, J_out, J_inv_out) -> bool:
     """J(eta) = diag(R_zyx, T) (Fossen eq. 2.40, paper eq. (2)) into J_out and
     J(eta)^-1 = diag(R_zyx^T, T^-1) into J_inv_out, both (6, 6).
@@ -105,13 +122,22 @@ def jacobians(eta, J_out, J_inv_out) -> bool:
     if pitch_is_locked(theta):
         return False
     c = trig(float(eta[3]), theta, float(eta[5]))
-    J_out[:, :] = 0.0
-    J_inv_out[:, :] = 0.0
-    write_rotation(c, J_out, 0, 0, False)
-    write_rates(c, J_out, 3, 3)
-    write_rotation(c, J_inv_out, 0, 0, True)
-    write_rate_inverse(c, J_inv_out, 3, 3)
+    write_jacobian(c, J_out)
+    write_jacobian_inverse(c, J_inv_out)
     return True
+
+
+def _write_J_inv_many(eta, out) -> None:
+    """out[n] = write_jacobian_inverse at pose eta[n] for eta (N, 6), out (N, 6, 6)."""
+    for n in range(eta.shape[0]):
+        write_jacobian_inverse(trig(float(eta[n, 3]), float(eta[n, 4]), float(eta[n, 5])),
+                               out[n])
+
+
+def _write_gimbal_locked(theta, out) -> None:
+    """out[n] = pitch_is_locked(theta[n]) for theta (N,), out (N,) bool."""
+    for n in range(theta.shape[0]):
+        out[n] = pitch_is_locked(float(theta[n]))
 
 
 _cos = kernel(_cos)
@@ -121,7 +147,11 @@ trig = kernel(trig)
 write_rotation = kernel(write_rotation)
 write_rates = kernel(write_rates)
 write_rate_inverse = kernel(write_rate_inverse)
+write_jacobian = kernel(write_jacobian)
+write_jacobian_inverse = kernel(write_jacobian_inverse)
 jacobians = kernel(jacobians)
+_write_J_inv_many = kernel(_write_J_inv_many)
+_write_gimbal_locked = kernel(_write_gimbal_locked)
 
 
 def _check_theta(theta: float) -> None:
@@ -174,6 +204,44 @@ def J(eta: np.ndarray) -> np.ndarray:
 def J_inv(eta: np.ndarray) -> np.ndarray:
     """J(eta)^-1 (6, 6) = diag(R_zyx^T, T^-1), so that nu = J^-1(eta) eta_dot."""
     return J_and_inverse(eta)[1]
+
+
+def gimbal_locked(theta: np.ndarray) -> np.ndarray:
+    """bool array of theta's shape: pitch_is_locked at each pitch theta (e.g. (N,)), rad,
+    i.e. where J and J_inv raise GimbalLockError."""
+    theta = np.asarray(theta, dtype=float)
+    out = np.empty(theta.size, dtype=np.bool_)
+    _write_gimbal_locked(np.ascontiguousarray(theta.reshape(-1)), out)
+    return out.reshape(theta.shape)
+
+
+def J_inv_many(eta: np.ndarray) -> np.ndarray:
+    """(N, 6, 6): J(eta[n])^-1 = diag(R_zyx^T, T^-1) of every pose eta (N, 6), NED, m and
+    rad; row n equals J_inv(eta[n]) bit for bit (the same kernels).
+
+    No gimbal-lock check: rows whose pitch is locked (see gimbal_locked) are computed all
+    the same; the caller decides what they mean.
+    """
+    eta = np.ascontiguousarray(eta, dtype=float)
+    out = np.empty((eta.shape[0], 6, 6))
+    _write_J_inv_many(eta, out)
+    return out
+
+
+def matvec_many(A: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """(N, 6): A[n] @ x[n] for A (N, 6, 6) or one (6, 6) for every n, and x (N, 6).
+
+    A stacked np.matmul runs the same matrix-vector product per row as A[n] @ x[n];
+    x @ A.T would be one matrix-matrix product, whose rounding differs.
+    """
+    return np.matmul(A, np.asarray(x, dtype=float)[:, :, None])[:, :, 0]
+
+
+def body_velocities(eta: np.ndarray, eta_dot: np.ndarray) -> np.ndarray:
+    """(N, 6): nu[n] = J(eta[n])^-1 eta_dot[n] (Fossen eq. 2.40), FRD, m/s and rad/s, for
+    poses eta (N, 6) NED and their rates eta_dot (N, 6); row n equals
+    J_inv(eta[n]) @ eta_dot[n] bit for bit. No gimbal-lock check."""
+    return matvec_many(J_inv_many(eta), eta_dot)
 
 
 def wrap_angle(angle):

@@ -19,9 +19,8 @@ import numpy as np
 from rov_adaptive_control.control.laws import AdaptiveLaw
 from rov_adaptive_control.control.safety_limits import SafetyLimits
 from rov_adaptive_control.control.supervisor import CONTROL, Supervisor
-from rov_adaptive_control.model.kinematics import GimbalLockError, wrap_angle
-from rov_adaptive_control.model.stacked_kinematics import (
-    body_velocities, gimbal_locked, matvec_many)
+from rov_adaptive_control.model.kinematics import (
+    GimbalLockError, body_velocities, gimbal_locked, matvec_many, wrap_angle)
 from rov_adaptive_control.sim.metrics import bounded_rows, error_norms, summarize
 from rov_adaptive_control.sim.plant import PlantSimulator
 from rov_adaptive_control.sim.reference import make_path
@@ -59,7 +58,7 @@ def true_state_errors(eta: np.ndarray, nu: np.ndarray, eta_r: np.ndarray,
     gimbal-locked; from true poses eta (N, 6) NED, velocities nu (N, 6) FRD, references
     eta_r, eta_r_dot (N, 6) and K_p (6, 6) 1/s.
 
-    Row n has the numbers of pose_error and J_inv at sample n (stacked_kinematics).
+    Row n has the numbers of pose_error and J_inv at sample n (kinematics.J_inv_many).
     """
     eta_err = eta - eta_r
     eta_err[:, 3:] = wrap_angle(eta_err[:, 3:])

@@ -6,8 +6,19 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rov_adaptive_control.model.kinematics import GimbalLockError, J_inv
-from rov_adaptive_control.model.stacked_kinematics import body_velocities, gimbal_locked
+from rov_adaptive_control.model.kinematics import (
+    GimbalLockError, J_inv, body_velocities, gimbal_locked)
+
+
+def scalar_map(function, x: np.ndarray) -> np.ndarray:
+    """function (float -> float) at every element of x, as an array of x's shape.
+
+    On Python floats, so that math's libm calls are the ones the scalar code makes:
+    numpy's SIMD loops for sin, cos and power may round differently in the last bit
+    (power does on AVX-512 CPUs).
+    """
+    x = np.asarray(x, dtype=float)
+    return np.array(list(map(function, x.ravel().tolist())), dtype=float).reshape(x.shape)
 
 
 @dataclass(frozen=True)

@@ -10,7 +10,7 @@ import numpy as np
 
 from rov_adaptive_control.sim.reference.base import require_finite, require_positive
 from rov_adaptive_control.sim.reference.ramped import RampedPath
-from rov_adaptive_control.model.stacked_kinematics import scalar_map
+from rov_adaptive_control.sim.reference.base import scalar_map
 
 
 @dataclass(frozen=True)

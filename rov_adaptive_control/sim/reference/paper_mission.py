@@ -12,7 +12,7 @@ import numpy as np
 from rov_adaptive_control.sim.reference.base import (
     is_finite_number, require, require_nonnegative, require_positive)
 from rov_adaptive_control.sim.reference.ramped import RampedPath
-from rov_adaptive_control.model.stacked_kinematics import scalar_map
+from rov_adaptive_control.sim.reference.base import scalar_map
 from rov_adaptive_control.sim.reference.timing import (
     ramp_time_at_distance, smoothstep, smoothstep_derivative, smoothstep_derivative_many,
     smoothstep_many)

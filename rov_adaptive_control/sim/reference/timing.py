@@ -6,7 +6,7 @@ Each law has a scalar form and an array form (..._many) that gives the same numb
 """
 import numpy as np
 
-from rov_adaptive_control.model.stacked_kinematics import scalar_map
+from rov_adaptive_control.sim.reference.base import scalar_map
 
 
 def ramp_distance(t_s: float, U_mps: float, T_r_s: float) -> float:
