@@ -30,8 +30,8 @@ setup(
         # websockets and rosbags: independent clients/readers the tests check against
         'test': ['pytest>=7', 'pytest-timeout>=2.1', 'websockets==17.4', 'rosbags==0.11.9',
                  'hypothesis>=6.100'],
-        # Optional: the compiled plant kernel (rov_adaptive_control/sim/compiled_plant.py) and Dask runs of
-        # sweeps and Monte Carlo (--scheduler). The core works without either.
+        # Optional: numba compiles the kernels (rov_adaptive_control/compilation.py); Dask runs
+        # of sweeps and Monte Carlo (--scheduler). The core works without either.
         'fast': ['numba==0.68.1'],
         'dask': ['dask==2026.11.0', 'distributed==2026.11.0'],
     },

@@ -34,7 +34,7 @@ from rov_adaptive_control.sim.reference import make_path
 from rov_adaptive_control.sim.scenario import Scenario, plant_params
 from rov_adaptive_control.control.config import ControllerConfig
 from rov_adaptive_control.sim.closed_loop import simulate
-from rov_adaptive_control.sim import compiled_plant as compiled
+from rov_adaptive_control import compilation
 from rov_adaptive_control.sim.plant import PlantSimulator
 
 REFERENCE_SUBSTEPS = 100
@@ -261,8 +261,8 @@ def main() -> None:
     warm = Scenario(duration_s=0.5)
     simulate(warm, ControllerConfig("DAC").build(warm.h_s))
     report["compiled_plant_kernel"] = {
-        "enabled": compiled.ENABLED,
-        "numba": compiled.numba.__version__ if compiled.ENABLED else None,
+        "enabled": compilation.ENABLED,
+        "numba": compilation.numba.__version__ if compilation.ENABLED else None,
         "first_run_s": time.perf_counter() - start}
     report.update(step_figures(steps, repeats))
     report["offline_paper_mission"] = mission_figures(30.0 if quick else 300.0, repeats)

@@ -1,6 +1,7 @@
 """Every number of the paper's case study (Section V) and of our reading of it.
 
-See ../shared/notes/paper-reading.md, 'The case study'. All parameter classes are frozen;
+See docs/equations.md, '3. The case study' (the values the paper does not give: [D12] in
+'8. Where we depart from the printed paper'). All parameter classes are frozen;
 `validate()` raises ValueError naming the field and the value.
 """
 from dataclasses import dataclass, field
@@ -46,7 +47,7 @@ class VehicleParams:
     D_q_diag : (6,) d_i of D_q,i = d_i e_i e_i^T, the block multiplying |nu_i|.
     D_q_couplings : ((i, row, col, value), ...): extra entry [row, col] of the |nu_i| block.
     BG_z_m : height of the centre of buoyancy above the CG, m (CB at z = -BG_z, NED).
-    buoyancy_ratio : B / W; 1.0 is neutrally buoyant (the note's choice).
+    buoyancy_ratio : B / W; 1.0 is neutrally buoyant (docs/equations.md, [D12]).
     """
     M_b: tuple = (80.0, 80.0, 80.0, 4.39, 8.06, 9.17)
     M_a: tuple = (75.0, 126.0, 308.0, 2.3, 5.21, 5.51)
@@ -94,7 +95,7 @@ class VehicleParams:
         return out
 
 
-# Paper Section V; the note fixes that the "Dirac" of (58)-(59) is a step.
+# Paper Section V; the "Dirac" of (58)-(59) is a step (docs/equations.md, [D11]).
 PICKUP_DELTA_M_b = (10.0, 10.0, 10.0, 0.625, 4.225, 3.6)
 PICKUP_DELTA_M_a = (6.3, 15.4, 0.115, 0.115, 0.261, 0.276)
 DEPOSIT_DELTA_M_b = (-20.0, -20.0, -20.0, -1.25, -1.25, 0.0)

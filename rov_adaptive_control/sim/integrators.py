@@ -1,11 +1,52 @@
-"""Explicit Runge-Kutta integration of x_dot = f(t, x)."""
+"""Classical 4th-order Runge-Kutta integration of the plant over one sample, tau held (ZOH).
+
+A kernel (rov_adaptive_control.compilation) over model.fossen.state_derivative: compiled by
+numba where enabled (a whole sample in one native call), the same code as Python otherwise.
+"""
 import numpy as np
 
+from rov_adaptive_control.compilation import kernel
+from rov_adaptive_control.model.fossen import WORK_SHAPE, state_derivative
 
-def rk4_step(f, t_s: float, x: np.ndarray, dt_s: float) -> np.ndarray:
-    """One classical 4th-order Runge-Kutta step of x_dot = f(t, x) from t_s over dt_s."""
-    k1 = f(t_s, x)
-    k2 = f(t_s + 0.5 * dt_s, x + 0.5 * dt_s * k1)
-    k3 = f(t_s + 0.5 * dt_s, x + 0.5 * dt_s * k2)
-    k4 = f(t_s + dt_s, x + dt_s * k3)
-    return x + (dt_s / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+
+def rk4_sample(x0, tau, terms, dt_s: float, substeps: int, x_out) -> bool:
+    """`substeps` classical RK4 steps of dt_s (s) of x_dot = state_derivative(x, tau) from
+    x0 (12,) = [eta, nu], with tau (6,) N and N m held over all of them, into x_out (12,).
+
+    terms : model.fossen.BodyTerms of the mass configuration (RigidBody.terms). Returns
+    True on success; False where a stage's derivative is refused (its pitch is
+    gimbal-locked, kinematics.pitch_is_locked): x_out then holds that stage's state
+    (x_out[4] its theta, rad), not an integrated one. One return, after the loop: with
+    early returns numba would count references on the arrays at every call.
+    """
+    M_RB_diag, M_A_diag, D_index, D_value, g_index, g_value = terms
+    work, p = np.empty(WORK_SHAPE), np.empty(6)
+    k, stage = np.empty((4, 12)), np.empty(12)  # k[s]: the derivative at stage s
+    for i in range(12):
+        x_out[i] = x0[i]
+        stage[i] = x0[i]
+    ok = True
+    n = 0
+    while ok and n < substeps:
+        s = 0
+        while ok and s < 4:
+            if s > 0:  # stages s = 1, 2, 3 start at x + (dt/2, dt/2, dt) k[s - 1]
+                step = dt_s if s == 3 else 0.5 * dt_s
+                for i in range(12):
+                    stage[i] = x_out[i] + step * k[s - 1, i]
+            ok = state_derivative(stage, tau, M_RB_diag, M_A_diag, D_index, D_value,
+                                  g_index, g_value, work, p, k[s])
+            s += 1
+        if ok:
+            for i in range(12):
+                x_out[i] = x_out[i] + (dt_s / 6.0) * (k[0, i] + 2.0 * k[1, i] + 2.0 * k[2, i]
+                                                      + k[3, i])
+                stage[i] = x_out[i]
+        n += 1
+    if not ok:
+        for i in range(12):
+            x_out[i] = stage[i]
+    return ok
+
+
+rk4_sample = kernel(rk4_sample)

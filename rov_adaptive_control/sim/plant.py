@@ -1,12 +1,24 @@
 """The sampled plant: Fossen's model integrated over each sample with the wrench held (ZOH).
 
 The true state (eta, nu) is only ever changed by `step`; `measure` adds noise to copies.
+Each sample runs integrators.rk4_sample (RK4 of model.fossen.state_derivative) per run of
+substeps at one mass configuration.
 """
+import contextlib
+import functools
+
 import numpy as np
 
+from rov_adaptive_control import compilation
 from rov_adaptive_control.model.fossen import RigidBody
-from rov_adaptive_control.sim.fast_dynamics import FastStateDerivative
+from rov_adaptive_control.model.kinematics import gimbal_lock_error
 from rov_adaptive_control.model.vehicle import PlantParams
+from rov_adaptive_control.sim.integrators import rk4_sample
+
+# Run as Python (numba disabled) the kernel computes on numpy scalars, which warn where the
+# compiled kernel silently gives inf or NaN (a diverging run); both stay silent.
+_QUIET_FLOATS = (contextlib.nullcontext if compilation.ENABLED else
+                 functools.partial(np.errstate, over="ignore", invalid="ignore", divide="ignore"))
 
 # A substep whose start lies within this fraction of h before an event time counts as
 # having reached it, so that t = n h rounding cannot move an event by a whole substep.
@@ -30,7 +42,7 @@ class PlantSimulator:
         self.t0_s = float(t0_s)
         self._events = sorted(params.mass_events, key=lambda e: e.t_s)
         self._configurations = self._mass_configurations()
-        self._derivatives = [FastStateDerivative(body) for body in self._configurations]
+        self._terms = [body.terms for body in self._configurations]
         self._rng = np.random.default_rng(seed)
         self.n = 0
         self.eta = np.array(eta0, dtype=float)
@@ -86,7 +98,8 @@ class PlantSimulator:
     def measure(self) -> tuple:
         """(eta_m, nu_m) (6,) each: the true state plus this sample's noise draws.
 
-        With noise on, draws 6 standard normals for eta, then 6 for nu (the note's order).
+        With noise on, draws 6 standard normals for eta, then 6 for nu (docs/equations.md,
+        'Simulation and metrics').
         """
         noise = self.params.noise
         if not noise.enabled:
@@ -99,9 +112,10 @@ class PlantSimulator:
         """Integrate from t_n to t_(n+1) with tau (6,) N and N m held, and return the names
         of the mass events that took effect during the sample.
 
-        Each RK4 substep uses the masses in force at its start time (the note).
+        Each RK4 substep uses the masses in force at its start time (docs/equations.md,
+        'Vehicle', after the table).
         """
-        tau = np.asarray(tau, dtype=float)
+        tau = np.ascontiguousarray(tau, dtype=float)
         if tau.shape != (6,) or not np.all(np.isfinite(tau)):
             raise ValueError(f"tau must be a finite (6,) wrench, got {tau!r}")
         substeps = self.params.substeps
@@ -111,7 +125,12 @@ class PlantSimulator:
         before = self._applied_events
         for index, count in self._substep_runs(t_n, dt, substeps):
             self._applied_events = max(self._applied_events, index)
-            x = self._derivatives[index].integrate(x, tau, dt, count)
+            x_next = np.empty(12)
+            with _QUIET_FLOATS():
+                ok = rk4_sample(x, tau, self._terms[index], dt, count, x_next)
+            if not ok:
+                raise gimbal_lock_error(float(x_next[4]))
+            x = x_next
         self.eta, self.nu = x[:6], x[6:]
         self.n += 1
         return [event.name for event in self._events[before:self._applied_events]]

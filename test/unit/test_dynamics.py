@@ -1,16 +1,20 @@
 """The plant: Fossen's model of the case study's ROV, its integrator, mass steps and noise."""
 import dataclasses
+import math
+import subprocess
+import sys
 
 import numpy as np
 import pytest
 
+from rov_adaptive_control.model.fossen import (
+    WORK_SHAPE, RigidBody, coriolis, coriolis_added_mass, coriolis_rigid_body, damping,
+    mass_matrix, restoring, state_derivative)
+from rov_adaptive_control.model.kinematics import GimbalLockError, J
 from rov_adaptive_control.model.regressor import phi, regressor_vectors, true_blocks
-from rov_adaptive_control.model.kinematics import GimbalLockError
-from rov_adaptive_control.model.fossen import coriolis
-from rov_adaptive_control.sim.fast_dynamics import FastStateDerivative
-from rov_adaptive_control.sim.integrators import rk4_step
 from rov_adaptive_control.model.vehicle import (NoiseParams, PlantParams, VehicleParams,
-                                      paper_mass_events)
+                                                paper_mass_events)
+from rov_adaptive_control.sim.integrators import rk4_sample
 from rov_adaptive_control.sim.plant import PlantSimulator
 
 RNG = np.random.default_rng(11)
@@ -48,9 +52,40 @@ def test_M_is_symmetric_positive_definite_and_above_the_lower_bound():
 def test_coriolis_does_no_work(trial):
     _, nu = random_state()
     for body in configurations():
-        C = coriolis(body.M_diag, nu)
-        assert nu @ C @ nu == pytest.approx(0.0, abs=1e-12)
-        np.testing.assert_allclose(C, -C.T, atol=1e-12)
+        for C in (coriolis_rigid_body(body.M_RB_diag, nu),
+                  coriolis_added_mass(body.M_A_diag, nu),
+                  coriolis(body.M_RB_diag, body.M_A_diag, nu)):
+            assert nu @ C @ nu == pytest.approx(0.0, abs=1e-12)
+            np.testing.assert_array_equal(C, -C.T)
+
+
+def test_coriolis_of_rigid_body_and_added_mass_by_hand():
+    """C_RB (Fossen 3.57) and C_A (6.43) for diagonal inertia: [[0, -S(a)], [-S(a), -S(b)]]
+    with a, b the linear and angular momenta of that inertia, each written out here."""
+    nu = np.array([0.7, -0.4, 0.2, 0.3, -0.5, 0.6])
+    for M_diag, C in ((VEHICLE.M_b, coriolis_rigid_body(VEHICLE.M_b, nu)),
+                      (VEHICLE.M_a, coriolis_added_mass(VEHICLE.M_a, nu))):
+        a = np.asarray(M_diag[:3]) * nu[:3]
+        b = np.asarray(M_diag[3:]) * nu[3:]
+        minus_S = lambda x: np.array([[0, x[2], -x[1]], [-x[2], 0, x[0]], [x[1], -x[0], 0]])
+        expected = np.block([[np.zeros((3, 3)), minus_S(a)], [minus_S(a), minus_S(b)]])
+        np.testing.assert_allclose(C, expected, rtol=1e-15)
+
+
+def test_damping_and_restoring_matrices_by_hand():
+    D = damping(VEHICLE.D_l(), VEHICLE.D_q(), np.array([-0.8, 0.5, 0, 0, 0, 0.2]))
+    expected = np.diag([6.5 + 130 * 0.8, 9.75 + 195 * 0.5, 14.3, 0.1747, 0.3682,
+                        0.3553 + 10.1787 * 0.2])
+    expected[3, 1] = 2.4375 + 48.75 * 0.5   # D_l and D_q,1 couplings (|v| block)
+    expected[4, 0] = 1.5625 + 32.5 * 0.8    # D_l and D_q,0 couplings (|u| block)
+    np.testing.assert_allclose(D, expected, rtol=1e-15)
+    B1, B2 = np.diag([1.0, 2, 3, 4, 5, 6]), np.arange(36.0).reshape(6, 6)
+    eta = np.array([0, 0, 0, 0.3, -0.2, 0.5])
+    g = [math.sin(-0.2), math.cos(-0.2) * math.sin(0.3), math.cos(-0.2) * math.cos(0.3)]
+    np.testing.assert_allclose(restoring(B1, B2, eta),
+                               B1 @ (g + [0, 0, 0]) + B2 @ ([0, 0, 0] + g), rtol=1e-14)
+    np.testing.assert_array_equal(mass_matrix(VEHICLE.M_b, VEHICLE.M_a),
+                                  np.diag(np.add(VEHICLE.M_b, VEHICLE.M_a)))
 
 
 @pytest.mark.parametrize("trial", range(20))
@@ -101,20 +136,45 @@ def test_damped_surge_follows_the_analytic_decay():
 
 
 def test_rk4_global_error_falls_sixteenfold_when_the_step_halves():
-    a, b, u0, T = 0.3, 0.8, 1.5, 4.0
+    """One plant sample (0.4 s, tau held) in 4, 8, 16, 32 RK4 steps against 4096 steps.
 
-    def f(_t, u):
-        return -a * u - b * np.abs(u) * u
+    Without quadratic damping: |nu_i| is not smooth where a velocity crosses zero, and
+    there RK4 loses its order."""
+    vehicle = dataclasses.replace(VEHICLE, D_q_diag=(0.0,) * 6, D_q_couplings=())
+    body = RigidBody.from_params(vehicle)
+    x0 = np.array([1.0, -2.0, 5.0, 0.3, -0.4, 0.5, 1.2, -0.8, 0.5, 0.6, -0.4, 0.7])
+    tau = np.array([300.0, -200.0, 150.0, 20.0, -10.0, 15.0])
 
-    exact = a * u0 * np.exp(-a * T) / (a + b * u0 * (1.0 - np.exp(-a * T)))
-    errors = []
-    for n in (40, 80, 160, 320):
-        u = np.array([u0])
-        for k in range(n):
-            u = rk4_step(f, k * T / n, u, T / n)
-        errors.append(abs(u[0] - exact))
-    ratios = np.array(errors[:-1]) / np.array(errors[1:])
-    np.testing.assert_allclose(ratios, 16.0, rtol=0.1)
+    def integrate(substeps):
+        out = np.empty(12)
+        assert rk4_sample(x0, tau, body.terms, 0.4 / substeps, substeps, out)
+        return out
+
+    reference = integrate(4096)
+    errors = [np.linalg.norm(integrate(n) - reference) for n in (4, 8, 16, 32)]
+    np.testing.assert_allclose(np.array(errors[:-1]) / np.array(errors[1:]), 16.0, rtol=0.15)
+
+
+def test_rk4_sample_is_classical_rk4_of_the_state_derivative():
+    """Two substeps written out with the right-hand side; tau held through all stages."""
+    body = configurations()[1]
+    x = np.array([1.0, -2.0, 5.0, 0.1, -0.2, 0.3, 0.5, -0.3, 0.2, 0.1, -0.05, 0.2])
+    tau = np.array([100.0, 50.0, -80.0, 2.0, -3.0, 4.0])
+
+    def f(state):
+        eta_dot, nu_dot = body.state_derivative(state[:6], state[6:], tau)
+        return np.concatenate([eta_dot, nu_dot])
+
+    expected, dt = x, 0.01
+    for _ in range(2):
+        k1 = f(expected)
+        k2 = f(expected + dt / 2 * k1)
+        k3 = f(expected + dt / 2 * k2)
+        k4 = f(expected + dt * k3)
+        expected = expected + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    out = np.empty(12)
+    assert rk4_sample(x, tau, body.terms, dt, 2, out)
+    np.testing.assert_allclose(out, expected, rtol=1e-14, atol=1e-15)
 
 
 def test_mass_steps_take_effect_at_the_substep_reaching_the_event_time():
@@ -178,18 +238,65 @@ def test_plant_refuses_a_non_finite_wrench_and_keeps_its_state():
 
 
 @pytest.mark.parametrize("trial", range(10))
-def test_fast_right_hand_side_equals_the_matrix_form(trial):
+def test_state_derivative_is_fossens_model_from_its_terms(trial):
+    """x_dot = [J nu, M^-1 (tau - C_RB nu - C_A nu - D nu - g_F)], assembled here from the
+    term functions and kinematics.J: the kernel's signs, sum and M^-1."""
     eta, nu = random_state()
     tau = RNG.normal(size=6) * 100
     for body in configurations():
+        force = (tau - coriolis_rigid_body(body.M_RB_diag, nu) @ nu
+                 - coriolis_added_mass(body.M_A_diag, nu) @ nu
+                 - damping(body.D_l, body.D_q, nu) @ nu - restoring(body.B1, body.B2, eta))
         eta_dot, nu_dot = body.state_derivative(eta, nu, tau)
-        fast = FastStateDerivative(body)(np.concatenate([eta, nu]), tau.tolist())
-        np.testing.assert_allclose(fast, np.concatenate([eta_dot, nu_dot]), rtol=1e-12,
+        np.testing.assert_allclose(eta_dot, J(eta) @ nu, rtol=1e-13, atol=1e-14)
+        np.testing.assert_allclose(nu_dot, np.linalg.solve(body.M, force), rtol=1e-12,
                                    atol=1e-12)
+        np.testing.assert_allclose(body.p(eta, nu), force - tau, rtol=1e-12, atol=1e-10)
 
 
-def test_fast_right_hand_side_fails_loudly_at_gimbal_lock():
+def test_state_derivative_refuses_gimbal_lock_and_p_is_defined_there():
     body = configurations()[0]
-    with pytest.raises(GimbalLockError):
-        FastStateDerivative(body)(np.array([0, 0, 0, 0, np.pi / 2, 0, 0, 0, 0, 0, 0, 0.0]),
-                                  [0.0] * 6)
+    x = np.array([0, 0, 0, 0.2, np.pi / 2, 0, 0.5, 0, 0, 0, 0.1, 0.0])
+    work, p, x_dot = np.empty(WORK_SHAPE), np.empty(6), np.empty(12)
+    assert not state_derivative(x, np.zeros(6), *body.terms, work, p, x_dot)
+    with pytest.raises(GimbalLockError, match="theta"):
+        body.state_derivative(x[:6], x[6:], np.zeros(6))
+    locked_p = body.p(x[:6], x[6:])
+    assert np.all(np.isfinite(locked_p))
+    np.testing.assert_allclose(locked_p, body.p(x[:6] + [0, 0, 0, 0, -1e-9, 0], x[6:]),
+                               rtol=1e-6, atol=1e-6)
+    x[4] = np.pi / 2 - 2e-3
+    assert state_derivative(x, np.zeros(6), *body.terms, work, p, x_dot)
+    assert np.all(np.isfinite(x_dot))
+
+
+def test_plant_refuses_gimbal_lock_with_the_theta_and_keeps_its_state():
+    plant = PlantSimulator(PlantParams(), 0.05, [0, 0, 0, 0, np.pi / 2 - 0.01, 0],
+                           nu0=[0, 0, 0, 0, 1.0, 0])
+    eta, nu = plant.eta.copy(), plant.nu.copy()
+    with pytest.raises(GimbalLockError, match=r"theta = 1\.57"):
+        plant.step(np.zeros(6))
+    assert plant.n == 0
+    np.testing.assert_array_equal(plant.eta, eta)
+    np.testing.assert_array_equal(plant.nu, nu)
+
+
+def test_the_plant_and_the_model_import_no_control_and_no_ros():
+    script = ("import sys; import rov_adaptive_control.sim.plant, rov_adaptive_control.model.fossen,"
+              " rov_adaptive_control.model.kinematics, rov_adaptive_control.model.vehicle;"
+              " bad = [m for m in sys.modules if m.startswith(('rov_adaptive_control.control',"
+              " 'rov_adaptive_control.ros', 'rclpy'))]; print(bad); assert not bad")
+    result = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                            timeout=300)
+    assert result.returncode == 0, result.stdout + result.stderr
+
+
+def test_rigid_body_arrays_and_terms_are_read_only():
+    body = configurations()[0]
+    for arr in (body.M_RB_diag, body.M_A_diag, body.D_l, body.D_q, body.B1, body.B2,
+                body.M_diag, *body.terms):
+        assert not arr.flags.writeable
+    # The kernels' entries hold every nonzero of D_l, D_q and [B1, B2], nothing else.
+    D_index, D_value = body.terms.D_index, body.terms.D_value
+    assert len(D_value) == np.count_nonzero(body.D_l) + np.count_nonzero(body.D_q)
+    assert sorted(D_index[:, 0].tolist()).count(-1) == np.count_nonzero(body.D_l)

@@ -1,5 +1,6 @@
-"""The fast paths give the numbers of the plain ones: the numba plant kernel against the
-numpy path, Dask distributed against the process pool. Nothing here measures time."""
+"""The compiled kernels give the numbers of the same code run as Python (the plant's RK4 and
+the N-pose kinematics, numba against its py_func), and Dask distributed gives the rows of
+the process pool. Nothing here measures time."""
 import os
 import subprocess
 import sys
@@ -7,20 +8,35 @@ import sys
 import numpy as np
 import pytest
 
+from rov_adaptive_control import compilation
 from rov_adaptive_control.experiments import montecarlo
 from rov_adaptive_control.experiments.runner import RunSpec, dask_scheduler, run_all
+from rov_adaptive_control.model import fossen, kinematics
+from rov_adaptive_control.model.fossen import RigidBody
 from rov_adaptive_control.model.kinematics import GimbalLockError
+from rov_adaptive_control.model.vehicle import PlantParams, VehicleParams
+from rov_adaptive_control.sim import integrators, plant as plant_module
 from rov_adaptive_control.sim.scenario import Scenario
 from rov_adaptive_control.control.config import ControllerConfig
 from rov_adaptive_control.sim.closed_loop import simulate
-from rov_adaptive_control.sim import compiled_plant as compiled
-from rov_adaptive_control.model.fossen import RigidBody
-from rov_adaptive_control.sim.fast_dynamics import FastStateDerivative
-from rov_adaptive_control.model.vehicle import VehicleParams
 
-needs_numba = pytest.mark.skipif(not compiled.ENABLED,
+needs_numba = pytest.mark.skipif(not compilation.ENABLED,
                                  reason="numba not installed (the 'fast' extra) or ROV_NO_NUMBA=1")
 RTOL = 1e-12
+# The modules of the plant's kernels: run_as_python swaps each compiled kernel in them for
+# its Python function, so that the whole plant runs the same code uncompiled.
+PLANT_MODULES = (kinematics, fossen, integrators, plant_module)
+
+
+def run_as_python(monkeypatch, modules=PLANT_MODULES) -> int:
+    """Replace every numba dispatcher in `modules` by its py_func; the number replaced."""
+    replaced = 0
+    for module in modules:
+        for name, value in list(vars(module).items()):
+            if hasattr(value, "py_func") and hasattr(value, "signatures"):
+                monkeypatch.setattr(module, name, value.py_func)
+                replaced += 1
+    return replaced
 
 
 def random_states(rng, n):
@@ -28,67 +44,100 @@ def random_states(rng, n):
     return rng.uniform(-1, 1, (n, 12)) * scale, rng.normal(size=(n, 6)) * 200.0
 
 
+def integrate_all(terms, states, taus):
+    results = []
+    for x, tau in zip(states, taus):
+        out = np.empty(12)
+        assert integrators.rk4_sample(x, tau, terms, 0.005, 10, out)
+        results.append(out)
+    return np.array(results)
+
+
 @needs_numba
-def test_compiled_rk4_sample_equals_the_numpy_path():
+def test_compiled_rk4_sample_equals_the_same_code_run_as_python(monkeypatch):
     rng = np.random.default_rng(11)
-    body = RigidBody.from_params(VehicleParams(), M_b=np.array([90, 90, 90, 5, 12, 12.8]))
-    f = FastStateDerivative(body)
-    for x, tau in zip(*random_states(rng, 50)):
-        expected = f.integrate(x, tau, 0.005, 10, use_compiled=False)
-        got = f.integrate(x, tau, 0.005, 10, use_compiled=True)
-        np.testing.assert_allclose(got, expected, rtol=RTOL, atol=1e-300)
+    terms = RigidBody.from_params(VehicleParams(), M_b=np.array([90, 90, 90, 5, 12, 12.8])).terms
+    states, taus = random_states(rng, 50)
+    compiled = integrate_all(terms, states, taus)
+    assert run_as_python(monkeypatch) >= 10
+    assert not hasattr(integrators.rk4_sample, "py_func")
+    np.testing.assert_allclose(integrate_all(terms, states, taus), compiled, rtol=RTOL,
+                               atol=1e-300)
 
 
 @needs_numba
-def test_compiled_kernel_refuses_gimbal_lock_like_the_numpy_path():
-    f = FastStateDerivative(RigidBody.from_params(VehicleParams()))
+def test_compiled_J_inv_many_equals_the_same_code_run_as_python(monkeypatch):
+    rng = np.random.default_rng(12)
+    eta = rng.uniform(-3, 3, (200, 6))
+    eta[::7, 4] = np.pi / 2  # gimbal-locked rows are computed all the same
+    compiled, locked = kinematics.J_inv_many(eta), kinematics.gimbal_locked(eta[:, 4])
+    run_as_python(monkeypatch, (kinematics,))
+    np.testing.assert_allclose(kinematics.J_inv_many(eta), compiled, rtol=RTOL, atol=1e-300)
+    np.testing.assert_array_equal(kinematics.gimbal_locked(eta[:, 4]), locked)
+
+
+@pytest.mark.parametrize("as_python", [False, True])
+def test_plant_kernel_refuses_gimbal_lock_with_the_stage_theta(as_python, monkeypatch):
+    if as_python:
+        run_as_python(monkeypatch)
+    terms = RigidBody.from_params(VehicleParams()).terms
     x = np.zeros(12)
     x[4] = np.pi / 2
-    for use_compiled in (False, True):
-        with pytest.raises(GimbalLockError, match="1.5707963"):
-            f.integrate(x, np.zeros(6), 0.005, 10, use_compiled=use_compiled)
+    out = np.empty(12)
+    assert not integrators.rk4_sample(x, np.zeros(6), terms, 0.005, 10, out)
+    assert out[4] == np.pi / 2
+    # A later stage meets the lock: x_out holds that stage's state, not x0.
+    x[4], x[10] = np.pi / 2 - 2e-3, 1.0
+    assert not integrators.rk4_sample(x, np.zeros(6), terms, 0.005, 10, out)
+    assert kinematics.pitch_is_locked(out[4]) and out[4] > x[4]
+    plant = plant_module.PlantSimulator(PlantParams(), 0.05, x[:6], x[6:])
+    with pytest.raises(GimbalLockError, match=r"theta = 1\.57"):
+        plant.step(np.zeros(6))
 
 
 @needs_numba
 @pytest.mark.parametrize("design", ["DAC", "DAAC"])
-def test_closed_loop_through_both_mass_events_is_the_same_on_both_plant_paths(
+def test_closed_loop_through_both_mass_events_is_the_same_with_the_plant_as_python(
         design, monkeypatch):
-    """50 s with noise covers t_A' = 45 s exactly at a sample; a window around t_B' covers
-    an event inside a sample (substep runs with two mass configurations)."""
+    """50 s with noise covers t_A' = 45 s exactly at a sample; the same law (compiled)
+    drives the compiled plant and the plant run as Python."""
     scenario = Scenario(duration_s=50.0, noise=True, seed=5)
     runs = {}
-    for enabled in (True, False):
-        monkeypatch.setattr(compiled, "ENABLED", enabled)
-        runs[enabled] = simulate(scenario, ControllerConfig(design).build(scenario.h_s))
+    for as_python in (False, True):
+        if as_python:
+            run_as_python(monkeypatch)
+        runs[as_python] = simulate(scenario, ControllerConfig(design).build(scenario.h_s))
     for key in ("eta", "nu", "tau", "U_norms"):
         np.testing.assert_allclose(getattr(runs[True], key), getattr(runs[False], key),
                                    rtol=RTOL, atol=1e-12)
 
 
 @needs_numba
-def test_event_inside_a_sample_is_the_same_on_both_plant_paths(monkeypatch):
+def test_event_inside_a_sample_is_the_same_with_the_plant_as_python(monkeypatch):
     from rov_adaptive_control.sim.reference import make_path
     from rov_adaptive_control.sim.scenario import plant_params
-    from rov_adaptive_control.sim.plant import PlantSimulator
 
     scenario = Scenario()
     path = make_path(scenario.path)
     t_B = path.mass_event_times_s[1]
     n0 = int(t_B / scenario.h_s) - 2
     states = {}
-    for enabled in (True, False):
-        monkeypatch.setattr(compiled, "ENABLED", enabled)
-        plant = PlantSimulator(plant_params(scenario, path), scenario.h_s,
-                               path.sample(n0 * scenario.h_s).eta_r, np.full(6, 0.1),
-                               t0_s=n0 * scenario.h_s)
+    for as_python in (False, True):
+        if as_python:
+            run_as_python(monkeypatch)
+        plant = plant_module.PlantSimulator(plant_params(scenario, path), scenario.h_s,
+                                            path.sample(n0 * scenario.h_s).eta_r,
+                                            np.full(6, 0.1), t0_s=n0 * scenario.h_s)
         names = [plant.step(np.full(6, 30.0)) for _ in range(5)]
         assert names[2] == ["deposit_B"], names  # t_B' lies inside sample n0 + 2
-        states[enabled] = np.concatenate([plant.eta, plant.nu])
+        states[as_python] = np.concatenate([plant.eta, plant.nu])
     np.testing.assert_allclose(states[True], states[False], rtol=RTOL, atol=1e-12)
 
 
 def test_core_runs_with_numba_disabled_by_ROV_NO_NUMBA():
-    script = ("from rov_adaptive_control.sim import compiled_plant as compiled; assert not compiled.ENABLED;"
+    script = ("from rov_adaptive_control import compilation; assert not compilation.ENABLED;"
+              "from rov_adaptive_control.sim.integrators import rk4_sample;"
+              "assert not hasattr(rk4_sample, 'py_func');"
               "from rov_adaptive_control.control.config import ControllerConfig; from rov_adaptive_control.sim.scenario import Scenario; from rov_adaptive_control.sim.closed_loop import simulate;"
               "s = Scenario(duration_s=1.0);"
               "m = simulate(s, ControllerConfig('DAC').build(s.h_s)).metrics;"
