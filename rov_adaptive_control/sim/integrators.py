@@ -9,17 +9,18 @@ from rov_adaptive_control.compilation import kernel
 from rov_adaptive_control.model.fossen import WORK_SHAPE, state_derivative
 
 
-def rk4_sample(x0, tau, terms, dt_s: float, substeps: int, x_out) -> bool:
+def rk4_sample(x0, tau, M_RB_diag, M_A_diag, D_index, D_value, g_index, g_value,
+               dt_s: float, substeps: int, x_out) -> bool:
     """`substeps` classical RK4 steps of dt_s (s) of x_dot = state_derivative(x, tau) from
     x0 (12,) = [eta, nu], with tau (6,) N and N m held over all of them, into x_out (12,).
 
-    terms : model.fossen.BodyTerms of the mass configuration (RigidBody.terms). Returns
-    True on success; False where a stage's derivative is refused (its pitch is
+    M_RB_diag ... g_value : the mass configuration's model.fossen.BodyTerms, as separate
+    arrays (rk4_sample(x0, tau, *body.terms, dt_s, substeps, x_out): numba types separate
+    arrays faster than a tuple of them at each call from Python). Returns True on success; False where a stage's derivative is refused (its pitch is
     gimbal-locked, kinematics.pitch_is_locked): x_out then holds that stage's state
     (x_out[4] its theta, rad), not an integrated one. One return, after the loop: with
     early returns numba would count references on the arrays at every call.
     """
-    M_RB_diag, M_A_diag, D_index, D_value, g_index, g_value = terms
     work, p = np.empty(WORK_SHAPE), np.empty(6)
     k, stage = np.empty((4, 12)), np.empty(12)  # k[s]: the derivative at stage s
     for i in range(12):

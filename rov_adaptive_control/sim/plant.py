@@ -127,7 +127,7 @@ class PlantSimulator:
             self._applied_events = max(self._applied_events, index)
             x_next = np.empty(12)
             with _QUIET_FLOATS():
-                ok = rk4_sample(x, tau, self._terms[index], dt, count, x_next)
+                ok = rk4_sample(x, tau, *self._terms[index], dt, count, x_next)
             if not ok:
                 raise gimbal_lock_error(float(x_next[4]))
             x = x_next

@@ -147,7 +147,7 @@ def test_rk4_global_error_falls_sixteenfold_when_the_step_halves():
 
     def integrate(substeps):
         out = np.empty(12)
-        assert rk4_sample(x0, tau, body.terms, 0.4 / substeps, substeps, out)
+        assert rk4_sample(x0, tau, *body.terms, 0.4 / substeps, substeps, out)
         return out
 
     reference = integrate(4096)
@@ -173,7 +173,7 @@ def test_rk4_sample_is_classical_rk4_of_the_state_derivative():
         k4 = f(expected + dt * k3)
         expected = expected + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
     out = np.empty(12)
-    assert rk4_sample(x, tau, body.terms, dt, 2, out)
+    assert rk4_sample(x, tau, *body.terms, dt, 2, out)
     np.testing.assert_allclose(out, expected, rtol=1e-14, atol=1e-15)
 
 
