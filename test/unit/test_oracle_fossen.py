@@ -1,18 +1,19 @@
 """Fossen's C, D and g_F of the plant against formulas written here (Fossen 2011 eqs. 3.57,
 4.6, 6.43; the case study of Section V as our reading fixes it).
 
-Each term is checked twice: through rov_adaptive_control.model.fossen' public functions, and through
-both plant right-hand sides (RigidBody.state_derivative, the matrix form, and
-FastStateDerivative, the scalar form) with every other term of the model set to zero, so
-that a wrong sign in any one copy of the plant fails here.
+Each term is checked twice: through model.fossen's matrix functions (coriolis_rigid_body,
+coriolis_added_mass, damping, restoring), and through the plant's one right-hand-side kernel
+(fossen.state_derivative, also behind RigidBody.state_derivative) with every other term of
+the model set to zero, so that a wrong sign in the plant fails here.
 """
 import math
 
 import numpy as np
 import pytest
 
-from rov_adaptive_control.model.fossen import RigidBody, coriolis, damping, restoring_matrices
-from rov_adaptive_control.sim.fast_dynamics import FastStateDerivative
+from rov_adaptive_control.model.fossen import (
+    WORK_SHAPE, RigidBody, coriolis, coriolis_added_mass, coriolis_rigid_body, damping,
+    restoring_matrices, state_derivative)
 from rov_adaptive_control.model.vehicle import GRAVITY_MPS2, VehicleParams
 
 RNG = np.random.default_rng(4242)
@@ -77,7 +78,7 @@ def random_eta():
 
 def body(M_diag, D_l=None, D_q=None, B1=None, B2=None):
     """A RigidBody with only the given terms (zeros elsewhere)."""
-    return RigidBody(np.asarray(M_diag, dtype=float),
+    return RigidBody(np.asarray(M_diag, dtype=float), np.zeros(6),
                      np.zeros((6, 6)) if D_l is None else D_l,
                      np.zeros((6, 6, 6)) if D_q is None else D_q,
                      np.zeros((6, 6)) if B1 is None else B1,
@@ -87,7 +88,9 @@ def body(M_diag, D_l=None, D_q=None, B1=None, B2=None):
 def plant_forces(rigid, eta, nu, tau=np.zeros(6)):
     """M nu_dot from both plant right-hand sides: [matrix form, scalar form]."""
     _, nu_dot = rigid.state_derivative(eta, nu, tau)
-    fast = FastStateDerivative(rigid)(np.concatenate([eta, nu]), np.asarray(tau, dtype=float))
+    fast = np.empty(12)
+    state_derivative(np.concatenate([eta, nu]), np.asarray(tau, dtype=float), *rigid.terms,
+                     np.empty(WORK_SHAPE), np.empty(6), fast)
     return [rigid.M_diag * nu_dot, rigid.M_diag * fast[6:]]
 
 
@@ -102,7 +105,7 @@ CASES = [(random_eta(), random_nu()) for _ in range(25)] + [
 @pytest.mark.parametrize("eta, nu", CASES)
 def test_coriolis_against_cross_product_form(eta, nu):
     expected = oracle_coriolis_times_nu(M_DIAG, nu)
-    np.testing.assert_allclose(coriolis(M_DIAG, nu) @ nu, expected, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(coriolis(M_B, M_A, nu) @ nu, expected, rtol=1e-12, atol=1e-12)
     for force in plant_forces(body(M_DIAG), eta, nu):
         np.testing.assert_allclose(force, -expected, rtol=1e-12, atol=1e-12)
 
@@ -114,12 +117,12 @@ def test_coriolis_single_terms_by_hand():
     expected[1] = M_DIAG[0] * 2.0 * 0.5  # C nu = -(a x omega), a = (m_u u, 0, 0)
     expected[4] = -M_DIAG[0] * 2.0 * 0.5 * 0.0  # a x v = 0 for v along a
     expected[3:] = -np.cross(M_DIAG[3:] * nu[3:], nu[3:])
-    np.testing.assert_allclose(coriolis(M_DIAG, nu) @ nu, expected, atol=1e-12)
+    np.testing.assert_allclose(coriolis(M_B, M_A, nu) @ nu, expected, atol=1e-12)
     for force in plant_forces(body(M_DIAG), np.zeros(6), nu):
         np.testing.assert_allclose(force, -expected, atol=1e-12)
     # Munk moment: surge and sway give a yaw moment (m_v - m_u) u v in -C nu.
     nu = np.array([1.0, 0.5, 0.0, 0.0, 0.0, 0.0])
-    np.testing.assert_allclose(-(coriolis(M_DIAG, nu) @ nu)[5],
+    np.testing.assert_allclose(-(coriolis(M_B, M_A, nu) @ nu)[5],
                                (M_DIAG[0] - M_DIAG[1]) * 1.0 * 0.5, rtol=1e-14)
     for force in plant_forces(body(M_DIAG), np.zeros(6), nu):
         np.testing.assert_allclose(force[5], (M_DIAG[0] - M_DIAG[1]) * 0.5, rtol=1e-14)
@@ -133,7 +136,7 @@ def test_coriolis_single_terms_by_hand():
 @pytest.mark.parametrize("seed", range(10))
 def test_coriolis_is_skew_symmetric_and_does_no_work(seed):
     nu = np.random.default_rng(seed).uniform(-2.0, 2.0, 6)
-    C = coriolis(M_DIAG, nu)
+    C = coriolis(M_B, M_A, nu)
     np.testing.assert_allclose(C + C.T, 0.0, atol=1e-12)
     assert abs(nu @ C @ nu) < 1e-10
     for force in plant_forces(body(M_DIAG), np.zeros(6), nu):
@@ -142,8 +145,11 @@ def test_coriolis_is_skew_symmetric_and_does_no_work(seed):
 
 def test_coriolis_of_rigid_body_and_added_mass_add_up():
     nu = random_nu()
-    np.testing.assert_allclose(coriolis(M_B + M_A, nu),
-                               coriolis(M_B, nu) + coriolis(M_A, nu), atol=1e-12)
+    np.testing.assert_allclose(coriolis(M_B, M_A, nu),
+                               coriolis_rigid_body(M_B, nu) + coriolis_added_mass(M_A, nu),
+                               atol=1e-12)
+    np.testing.assert_allclose(coriolis(M_B, M_A, nu), coriolis_rigid_body(M_B + M_A, nu),
+                               atol=1e-12)
     # The case study's body: the plant uses M_b + M_a, not M_b alone.
     rigid = RigidBody.from_params(VehicleParams())
     np.testing.assert_allclose(rigid.M_diag, M_DIAG)

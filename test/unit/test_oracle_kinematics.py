@@ -14,7 +14,7 @@ from rov_adaptive_control.model.kinematics import (
     GIMBAL_LOCK_MARGIN_RAD, GimbalLockError, J, J_and_inverse, J_inv, euler_rate_matrix,
     euler_rate_matrix_inverse, euler_to_quaternion, pose_error, quaternion_to_euler,
     rotation_zyx, wrap_angle)
-from rov_adaptive_control.model.stacked_kinematics import (
+from rov_adaptive_control.model.kinematics import (
     J_inv_many, body_velocities, gimbal_locked)
 
 RNG = np.random.default_rng(20261215)

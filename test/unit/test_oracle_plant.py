@@ -1,19 +1,18 @@
 """The sampled plant against a right-hand side, an RK4 and the case-study numbers written here.
 
-Paths exercised: rov_adaptive_control.model.fossen.RigidBody.state_derivative (matrix form),
-rov_adaptive_control.sim.fast_dynamics.FastStateDerivative (scalar form, and its integrate with
-use_compiled False and, when numba is available, True), rov_adaptive_control.sim.plant.PlantSimulator
-(RK4 substeps, ZOH, mass events, noise). Run with numba on and with ROV_NO_NUMBA=1.
+Paths exercised: model.fossen.state_derivative (the one right-hand side, also behind
+RigidBody.state_derivative), sim.integrators.rk4_sample (compiled where numba is enabled),
+sim.plant.PlantSimulator (RK4 substeps, ZOH, mass events, noise). Run with numba on and with
+ROV_NO_NUMBA=1 (the same kernels as Python).
 """
 import math
 
 import numpy as np
 import pytest
 
-from rov_adaptive_control.sim import compiled_plant as compiled
-from rov_adaptive_control.model.fossen import RigidBody
-from rov_adaptive_control.sim.fast_dynamics import FastStateDerivative
-from rov_adaptive_control.sim.integrators import rk4_step
+from rov_adaptive_control import compilation
+from rov_adaptive_control.model.fossen import WORK_SHAPE, RigidBody, state_derivative
+from rov_adaptive_control.sim.integrators import rk4_sample
 from rov_adaptive_control.model.vehicle import (
     DEPOSIT_DELTA_M_a, DEPOSIT_DELTA_M_b, PAPER_M_LOWER, PICKUP_DELTA_M_a, PICKUP_DELTA_M_b,
     MassEvent, NoiseParams, PlantParams, VehicleParams, paper_mass_events)
@@ -103,8 +102,24 @@ def random_state(scale=1.0):
 
 
 STATES = [random_state() for _ in range(12)]
-use_compiled_options = [False] + ([True] if compiled.ENABLED else [])
-needs_numba = pytest.mark.skipif(not compiled.ENABLED, reason="numba off (ROV_NO_NUMBA=1 or absent)")
+needs_numba = pytest.mark.skipif(not compilation.ENABLED, reason="numba off (ROV_NO_NUMBA=1 or absent)")
+
+
+def kernel_x_dot(rigid, x, tau):
+    """The plant's one right-hand side (compiled, or Python under ROV_NO_NUMBA=1)."""
+    out = np.empty(12)
+    assert state_derivative(np.asarray(x, dtype=float), np.asarray(tau, dtype=float),
+                            *rigid.terms, np.empty(WORK_SHAPE), np.empty(6), out)
+    return out
+
+
+def integrate(rigid, x, tau, dt, substeps):
+    out = np.empty(12)
+    ok = rk4_sample(np.asarray(x, dtype=float), np.asarray(tau, dtype=float), *rigid.terms,
+                    dt, substeps, out)
+    if not ok:
+        raise GimbalLockError(f"theta = {out[4]!r}")
+    return out
 
 
 # --- case-study numbers ----------------------------------------------------------------------
@@ -166,30 +181,20 @@ def test_state_derivative_matrix_and_scalar_forms(eta, nu):
         np.testing.assert_allclose(nu_dot, expected[6:], rtol=1e-11, atol=1e-11)
         np.testing.assert_allclose(rigid.M_diag * nu_dot, model.forces(eta, nu, tau),
                                    rtol=1e-11, atol=1e-10)
-        fast = FastStateDerivative(rigid)(np.concatenate([eta, nu]), tau)
+        fast = kernel_x_dot(rigid, np.concatenate([eta, nu]), tau)
         np.testing.assert_allclose(fast, expected, rtol=1e-11, atol=1e-11)
 
 
-@pytest.mark.parametrize("use_compiled", use_compiled_options)
 @pytest.mark.parametrize("eta, nu", STATES[:6])
-def test_integrate_is_rk4_of_the_oracle(eta, nu, use_compiled):
+def test_integrate_is_rk4_of_the_oracle(eta, nu):
     tau = RNG.uniform(-200.0, 200.0, 6)
-    fast = FastStateDerivative(RigidBody.from_params(VehicleParams()))
+    rigid = RigidBody.from_params(VehicleParams())
     x = np.concatenate([eta, nu])
     expected = x
     for _ in range(7):
         expected = oracle_rk4(lambda s: NOMINAL.f(s, tau), expected, 0.005)
-    got = fast.integrate(x, tau, 0.005, 7, use_compiled=use_compiled)
+    got = integrate(rigid, x, tau, 0.005, 7)
     np.testing.assert_allclose(got, expected, rtol=1e-12, atol=1e-12)
-
-
-def test_rk4_step_integrates_a_known_ode():
-    # x' = t^3 is integrated exactly by RK4; x' = x gives the Taylor polynomial of e^h.
-    x = rk4_step(lambda t, x: np.array([t ** 3]), 1.0, np.array([0.0]), 0.5)
-    assert x[0] == pytest.approx((1.5 ** 4 - 1.0) / 4, rel=1e-15)
-    h = 0.1
-    x = rk4_step(lambda t, x: x, 0.0, np.array([1.0]), h)
-    assert x[0] == pytest.approx(1 + h + h ** 2 / 2 + h ** 3 / 6 + h ** 4 / 24, rel=1e-15)
 
 
 # --- PlantSimulator.step ------------------------------------------------------------------------
@@ -335,32 +340,28 @@ def test_free_decay_in_surge_with_linear_damping(u0):
     np.testing.assert_allclose(plant.eta[1:], eta0[1:], atol=1e-14)
 
 
-@needs_numba
-def test_compiled_and_numpy_paths_both_match_the_oracle_on_a_long_sample():
-    fast = FastStateDerivative(RigidBody.from_params(VehicleParams()))
+def test_the_kernel_matches_the_oracle_on_a_long_sample():
+    rigid = RigidBody.from_params(VehicleParams())
     eta, nu = random_state(1.5)
     x = np.concatenate([eta, nu])
     tau = RNG.uniform(-300.0, 300.0, 6)
     expected = x
     for _ in range(10):
         expected = oracle_rk4(lambda s: NOMINAL.f(s, tau), expected, 0.01)
-    for flag in (False, True):
-        np.testing.assert_allclose(fast.integrate(x, tau, 0.01, 10, use_compiled=flag),
-                                   expected, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(integrate(rigid, x, tau, 0.01, 10), expected,
+                               rtol=1e-12, atol=1e-12)
 
 
-@pytest.mark.parametrize("use_compiled", use_compiled_options)
-def test_plant_refuses_gimbal_lock(use_compiled):
-    fast = FastStateDerivative(RigidBody.from_params(VehicleParams()))
+def test_plant_refuses_gimbal_lock():
+    rigid = RigidBody.from_params(VehicleParams())
     x = np.zeros(12)
     x[4] = math.pi / 2
     with pytest.raises(GimbalLockError):
-        fast.integrate(x, np.zeros(6), 0.005, 10, use_compiled=use_compiled)
+        integrate(rigid, x, np.zeros(6), 0.005, 10)
     with pytest.raises(GimbalLockError):
-        fast(x, [0.0] * 6)
+        rigid.state_derivative(x[:6], x[6:], np.zeros(6))
     x[4] = math.pi / 2 - 2e-3
-    assert np.all(np.isfinite(fast.integrate(x, np.zeros(6), 1e-6, 1,
-                                             use_compiled=use_compiled)))
+    assert np.all(np.isfinite(integrate(rigid, x, np.zeros(6), 1e-6, 1)))
 
 
 # --- measurement noise ------------------------------------------------------------------------
