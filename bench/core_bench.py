@@ -27,7 +27,8 @@ from dataclasses import replace
 
 import numpy as np
 
-from rov_adaptive_control.control import compiled_laws
+from rov_adaptive_control import compilation
+from rov_adaptive_control.control import daac, dac
 from rov_adaptive_control.experiments import montecarlo
 from rov_adaptive_control.experiments.runner import default_workers, run_all, shutdown_pool
 from rov_adaptive_control.sim.reference import make_path
@@ -252,10 +253,11 @@ def main() -> None:
     # compile), kept out of every figure below by these warm-ups. The laws' kernels first
     # (a law's construction would load them), then the plant's with a short run.
     start = time.perf_counter()
-    compiled_laws.warm_up()
+    dac.warm_up()
+    daac.warm_up()
     report["compiled_law_kernel"] = {
-        "enabled": compiled_laws.ENABLED,
-        "numba": compiled_laws.numba.__version__ if compiled_laws.ENABLED else None,
+        "enabled": compilation.ENABLED,
+        "numba": compilation.numba.__version__ if compilation.ENABLED else None,
         "first_run_s": time.perf_counter() - start}
     start = time.perf_counter()
     warm = Scenario(duration_s=0.5)

@@ -1,46 +1,116 @@
 """Tracking errors and their one-step-ahead prediction, paper eqs. (10), (16), (19)-(20).
 
-Both designs use these; the note, 'Errors and references (19)-(20)'.
+Both designs use these (docs/equations.md, section 4). `sample_errors` is a kernel
+(rov_adaptive_control.compilation) that the laws' compiled steps call; `tracking_errors` is
+its checked form for Python callers. J and J^-1 come from kinematics.jacobians, with its
+gimbal-lock rule.
 """
-from dataclasses import dataclass
+import math
+from collections import namedtuple
 
 import numpy as np
 
-from rov_adaptive_control.model.kinematics import J_and_inverse, J_inv, pose_error
+from rov_adaptive_control.compilation import kernel
+from rov_adaptive_control.control.products import matvec
+from rov_adaptive_control.model.kinematics import gimbal_lock_error, jacobians
+
+# sample_errors' status: the errors exist, or J was refused at the measured pose eta_m,n or at
+# the Euler-predicted pose eta_(n+1) (its theta is returned with the status).
+ERRORS_OK = 0
+LOCKED_AT_MEASUREMENT = 1
+LOCKED_AT_PREDICTION = 2
+_TWO_PI = 2.0 * math.pi
+
+TrackingErrors = namedtuple(
+    "TrackingErrors", "eta_err nu_err v_ref J_n eta_pred eta_err_next v_ref_next a")
+TrackingErrors.__doc__ = """The errors of one sample n. All (6,); J_n (6, 6).
+
+eta_err : eta~_n = eta_m,n - eta_r,n, m and rad (angles wrapped), eq. (19).
+nu_err : nu~_n = nu_m,n - v_ref,n, body frame FRD, eq. (20).
+v_ref : v_ref,n = J_n^-1 (eta_r_dot,n - K_p eta~_n), J_n = J(eta_m,n).
+eta_pred : eta_(n+1) = eta_m,n + h J_n nu_m,n, the Euler prediction (10)/(16).
+eta_err_next, v_ref_next : eta~ and v_ref at t_(n+1), at eta_pred and the reference there.
+a : h (J_n nu~_n + eta_r_dot,n) + eta_r,n - eta_r,n+1 (angles wrapped), so that
+    eta~_(n+1) = (I - h K_p) eta~_n + a (the terms of b_bar, c_bar in (30)-(32)).
+"""
 
 
-@dataclass(frozen=True, eq=False)
-class TrackingErrors:
-    """The errors of one sample n. All (6,); J_n (6, 6).
+def wrap_angle_scalar(angle):
+    """angle (rad, a float) wrapped to (-pi, pi]. A kernel: float % has Python's semantics
+    (the sign of the divisor) compiled and not, the same as numpy's mod."""
+    wrapped = (float(angle) + math.pi) % _TWO_PI - math.pi
+    return math.pi if wrapped == -math.pi else wrapped
 
-    eta_err : eta~_n = eta_m,n - eta_r,n, m and rad (angles wrapped).
-    v_ref : v_ref,n = J_n^-1 (eta_r_dot,n - K_p eta~_n), body frame FRD.
-    nu_err : nu~_n = nu_m,n - v_ref,n.
-    eta_err_next, v_ref_next : the same at t_(n+1), from the Euler-predicted pose.
-    a : h (J_n nu~_n + eta_r_dot,n) + eta_r,n - eta_r,n+1, so that
-        eta~_(n+1) = (I - h K_p) eta~_n + a (the note's eq. (30)-(32) terms).
+
+def pose_error(eta, eta_r):
+    """eta - eta_r (6,) with the three angle errors wrapped to (-pi, pi], eq. (19). A kernel."""
+    err = eta - eta_r
+    for i in range(3, 6):
+        err[i] = wrap_angle_scalar(err[i])
+    return err
+
+
+def sample_errors(eta_m, nu_m, eta_r, eta_r_dot, eta_r_next, eta_r_dot_next, K_p, h_s):
+    """(status, theta, TrackingErrors) of one sample, eqs. (10), (16), (19)-(20). A kernel.
+
+    eta_m, nu_m : (6,) measured pose (NED, m and rad) and body velocity (FRD, m/s and
+    rad/s); eta_r, eta_r_dot : (6,) reference at t_n; eta_r_next, eta_r_dot_next : at
+    t_(n+1); K_p : (6, 6) 1/s; h_s : s. All float64 arrays. status is ERRORS_OK, or
+    LOCKED_AT_MEASUREMENT / LOCKED_AT_PREDICTION with that pose's theta (rad); the errors
+    are then NaN, unread.
     """
-    eta_err: np.ndarray
-    nu_err: np.ndarray
-    v_ref: np.ndarray
-    J_n: np.ndarray
-    eta_err_next: np.ndarray
-    v_ref_next: np.ndarray
-    a: np.ndarray
+    J_n, J_n_inv = np.empty((6, 6)), np.empty((6, 6))
+    if not jacobians(eta_m, J_n, J_n_inv):
+        return LOCKED_AT_MEASUREMENT, float(eta_m[4]), _unread_errors()
+    eta_err = pose_error(eta_m, eta_r)
+    v_ref = matvec(J_n_inv, eta_r_dot - matvec(K_p, eta_err))
+    nu_err = nu_m - v_ref
+    eta_pred = eta_m + h_s * matvec(J_n, nu_m)  # eq. (10)/(16)
+    J_pred, J_pred_inv = np.empty((6, 6)), np.empty((6, 6))
+    if not jacobians(eta_pred, J_pred, J_pred_inv):
+        return LOCKED_AT_PREDICTION, float(eta_pred[4]), _unread_errors()
+    eta_err_next = pose_error(eta_pred, eta_r_next)
+    v_ref_next = matvec(J_pred_inv, eta_r_dot_next - matvec(K_p, eta_err_next))
+    a = h_s * (matvec(J_n, nu_err) + eta_r_dot) - pose_error(eta_r_next, eta_r)
+    return ERRORS_OK, 0.0, TrackingErrors(eta_err, nu_err, v_ref, J_n, eta_pred, eta_err_next,
+                                          v_ref_next, a)
+
+
+def _unread_errors():
+    """NaN TrackingErrors, the placeholder of a refused sample (a kernel's return types are
+    the same on every path)."""
+    nan6 = np.full(6, np.nan)
+    return TrackingErrors(nan6, nan6, nan6, np.full((6, 6), np.nan), nan6, nan6, nan6, nan6)
+
+
+wrap_angle_scalar = kernel(wrap_angle_scalar)
+pose_error = kernel(pose_error)
+_unread_errors = kernel(_unread_errors)
+sample_errors = kernel(sample_errors)
+
+
+def as_vector(value, name: str) -> np.ndarray:
+    """value as a new float64 (6,) array; ValueError naming it otherwise."""
+    vector = np.array(value, dtype=np.float64)
+    if vector.shape != (6,):
+        raise ValueError(f"{name} must be a 6-vector, got shape {vector.shape}")
+    return vector
 
 
 def tracking_errors(eta_m, nu_m, ref_n, ref_n1, K_p: np.ndarray, h_s: float) -> TrackingErrors:
-    """Errors at t_n and predicted at t_(n+1).
+    """Errors at t_n and predicted at t_(n+1) (sample_errors, checked).
 
     eta_m, nu_m : (6,) measured pose (NED) and body velocity (FRD).
     ref_n, ref_n1 : references at t_n and t_(n+1), with eta_r and eta_r_dot (6,) each.
+    K_p : (6, 6) 1/s; h_s : s. Raises GimbalLockError near theta = +-pi/2 at the measured or
+    at the predicted pose, ValueError for an input that is not a 6-vector.
     """
-    J_n, J_n_inv = J_and_inverse(eta_m)
-    eta_err = pose_error(eta_m, ref_n.eta_r)
-    v_ref = J_n_inv @ (ref_n.eta_r_dot - K_p @ eta_err)
-    nu_err = nu_m - v_ref
-    eta_pred = eta_m + h_s * (J_n @ nu_m)  # eq. (10)/(16)
-    eta_err_next = pose_error(eta_pred, ref_n1.eta_r)
-    v_ref_next = J_inv(eta_pred) @ (ref_n1.eta_r_dot - K_p @ eta_err_next)
-    a = h_s * (J_n @ nu_err + ref_n.eta_r_dot) - pose_error(ref_n1.eta_r, ref_n.eta_r)
-    return TrackingErrors(eta_err, nu_err, v_ref, J_n, eta_err_next, v_ref_next, a)
+    status, theta, errors = sample_errors(
+        as_vector(eta_m, "eta_m"), as_vector(nu_m, "nu_m"),
+        as_vector(ref_n.eta_r, "ref_n.eta_r"), as_vector(ref_n.eta_r_dot, "ref_n.eta_r_dot"),
+        as_vector(ref_n1.eta_r, "ref_n1.eta_r"),
+        as_vector(ref_n1.eta_r_dot, "ref_n1.eta_r_dot"),
+        np.array(K_p, dtype=np.float64), float(h_s))
+    if status != ERRORS_OK:
+        raise gimbal_lock_error(theta)
+    return errors

@@ -2,14 +2,18 @@
 
 phi(U) = sum_i (U_(1+i) o nu_i S_i) nu + U_7 nu + sum_i U_(8+i) |nu_i| nu + U_14 g1 + U_15 g2
 
-(the note, 'The regressor', after paper eqs. (4)-(6) and (24)). With the 15 blocks stacked
-as U (15, 6, 6), block k (0-based) enters as (U_k o MASKS[k]) x_k with the regressor
-vectors x (15, 6) of `regressor_vectors`, so phi = sum_k (U_k o MASKS[k]) x_k. Only the
-Coriolis blocks are masked: (U o nu_i S_i) nu = (U o S_i)(nu_i nu).
+(paper eqs. (4)-(6) and (24), restoring signs as docs/equations.md, D3, corrects them).
+With the 15 blocks stacked as U (15, 6, 6), block k (0-based) enters as (U_k o MASKS[k]) x_k
+with the regressor vectors x (15, 6) of `regressor_vectors`, so phi = sum_k (U_k o MASKS[k])
+x_k. Only the Coriolis blocks are masked: (U o nu_i S_i) nu = (U o S_i)(nu_i nu).
+
+The regressor vectors, phi and its gradient are kernels (rov_adaptive_control.compilation):
+the control laws call them inside their compiled steps.
 """
 import numpy as np
 
-from rov_adaptive_control.model.kinematics import skew
+from rov_adaptive_control.compilation import kernel
+from rov_adaptive_control.model.kinematics import skew, trig
 
 N_BLOCKS = 15
 CORIOLIS_BLOCKS = slice(0, 6)
@@ -25,7 +29,7 @@ def _skew_structure(i: int) -> np.ndarray:
 
 
 def coriolis_structures() -> np.ndarray:
-    """S_i (6, 6, 6): the 0/1 structure of C_i = dC/dnu_i for diagonal M (the note).
+    """S_i (6, 6, 6): the 0/1 structure of C_i = dC/dnu_i for diagonal M, eq. (4).
 
     S_i has 4 nonzero entries for i = 0, 1, 2 and 2 for i = 3, 4, 5.
     """
@@ -49,42 +53,67 @@ def block_masks() -> np.ndarray:
 MASKS = block_masks()
 
 
-def _gravity_trig(eta) -> list:
-    """[s(theta), c(theta)s(phi), c(theta)c(phi)], the nonzero half of g1 and of g2."""
-    phi, theta = float(eta[3]), float(eta[4])
-    cth = np.cos(theta)
-    return [np.sin(theta), cth * np.sin(phi), cth * np.cos(phi)]
+def write_gravity_regressors(eta, out) -> None:
+    """g1, g2 of eq. (6) into the rows out[0] and out[1] (2, 6): [s(theta), c(theta)s(phi),
+    c(theta)c(phi)] in columns 0-2 of g1 and 3-5 of g2, zeros elsewhere.
+
+    eta : (6,) NED pose, m and rad. A kernel; NaN for a non-finite phi or theta.
+    """
+    cphi, sphi, cth, sth, _, _ = trig(float(eta[3]), float(eta[4]), 0.0)
+    out[0:2, :] = 0.0
+    out[0, 0], out[0, 1], out[0, 2] = sth, cth * sphi, cth * cphi
+    out[1, 3], out[1, 4], out[1, 5] = sth, cth * sphi, cth * cphi
 
 
 def gravity_regressors(eta: np.ndarray) -> tuple:
-    """g1, g2 (6,): [s(theta), c(theta)s(phi), c(theta)c(phi)] in rows 0-2, resp. 3-5, eq. (6)."""
-    trig = _gravity_trig(eta)
-    return np.array(trig + [0.0, 0.0, 0.0]), np.array([0.0, 0.0, 0.0] + trig)
+    """(g1, g2) (6,) each, eq. (6); eta : (6,) NED pose, m and rad."""
+    out = np.empty((2, 6))
+    write_gravity_regressors(np.asarray(eta, dtype=float), out)
+    return out[0], out[1]
 
 
-def regressor_vectors(eta: np.ndarray, nu: np.ndarray) -> np.ndarray:
-    """x (15, 6): nu_i nu (i = 0..5), nu, |nu_i| nu (i = 0..5), g1, g2.
+def write_regressor_vectors(eta, nu, x) -> None:
+    """The regressor vectors of phi into the rows 0-14 of x (>= 15, 6): nu_i nu (i = 0..5),
+    nu, |nu_i| nu (i = 0..5), g1, g2. A kernel.
 
     eta : (6,) NED pose, m and rad; nu : (6,) body velocity, m/s and rad/s, FRD.
     """
-    x = np.zeros((N_BLOCKS, 6))
-    np.multiply(nu[:, None], nu, out=x[CORIOLIS_BLOCKS])
-    x[LINEAR_DAMPING_BLOCK] = nu
-    np.multiply(np.abs(nu)[:, None], nu, out=x[QUADRATIC_DAMPING_BLOCKS])
-    trig = _gravity_trig(eta)
-    x[13, :3] = trig
-    x[14, 3:] = trig
+    # Row ranges as CORIOLIS_BLOCKS, LINEAR_DAMPING_BLOCK, QUADRATIC_DAMPING_BLOCKS and
+    # RESTORING_BLOCKS (literal here: numba takes no slice objects from globals).
+    x[0:6] = nu.reshape(6, 1) * nu
+    x[6] = nu
+    x[7:13] = np.abs(nu).reshape(6, 1) * nu
+    write_gravity_regressors(eta, x[13:15])
+
+
+def regressor_vectors(eta: np.ndarray, nu: np.ndarray) -> np.ndarray:
+    """x (15, 6) of write_regressor_vectors, from eta (6,) and nu (6,)."""
+    x = np.empty((N_BLOCKS, 6))
+    write_regressor_vectors(np.asarray(eta, dtype=float), np.asarray(nu, dtype=float), x)
     return x
 
 
-def phi(U: np.ndarray, x: np.ndarray) -> np.ndarray:
-    """phi(U; eta, nu) (6,), N and N m: U (15, 6, 6), x (15, 6) from regressor_vectors."""
-    return np.einsum("kij,kj->i", U * MASKS, x)
+def phi(U, x):
+    """phi(U; eta, nu) (6,), N and N m, eq. (24): sum_k (U_k o MASKS_k) x_k over the 15
+    regressor blocks. U : (>= 15, 6, 6) (a 16th block, DAAC's U_16, is not read); x : (>= 15,
+    6) from write_regressor_vectors. A kernel; entry i sums its 90 terms in the order k, j
+    (a running sum), compiled or not.
+    """
+    terms = ((U[:N_BLOCKS] * MASKS).transpose(1, 0, 2) * x[:N_BLOCKS]).reshape(6, 6 * N_BLOCKS)
+    return np.cumsum(terms, axis=1)[:, -1].copy()
 
 
-def phi_gradient(w: np.ndarray, x: np.ndarray) -> np.ndarray:
-    """d(w^T phi(U))/dU (15, 6, 6) = MASKS o (w x_k^T) for each block k; w (6,)."""
-    return MASKS * (w[None, :, None] * x[:, None, :])
+def phi_gradient(w, x, masks):
+    """d(w^T phi)/dU (n, 6, 6): masks_k o (w x_k^T) for each block k, w (6,), x (n, 6),
+    masks (n, 6, 6). With MASKS for the 15 regressor blocks; a further block with mask all
+    ones and x_k = d is d(w^T U_k d)/dU_k = w d^T (DAAC's U_16). A kernel."""
+    return masks * (w.reshape(1, 6, 1) * x.reshape(x.shape[0], 1, 6))
+
+
+write_gravity_regressors = kernel(write_gravity_regressors)
+write_regressor_vectors = kernel(write_regressor_vectors)
+phi = kernel(phi)
+phi_gradient = kernel(phi_gradient)
 
 
 def true_blocks(M_diag, D_l, D_q, B1, B2) -> np.ndarray:

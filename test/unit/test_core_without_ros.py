@@ -6,7 +6,8 @@ import textwrap
 CORE_MODULES = [
     "rov_adaptive_control.model.kinematics", "rov_adaptive_control.model.regressor",
     "rov_adaptive_control.control.gains", "rov_adaptive_control.control.tracking", "rov_adaptive_control.control.laws",
-    "rov_adaptive_control.control.compiled_laws", "rov_adaptive_control.sim.latency",
+    "rov_adaptive_control.control.dac", "rov_adaptive_control.control.daac",
+    "rov_adaptive_control.control.supervisor", "rov_adaptive_control.sim.latency",
     "rov_adaptive_control.sim.metrics", "rov_adaptive_control.sim.reference",
     "rov_adaptive_control.sim.closed_loop", "rov_adaptive_control.model.vehicle", "rov_adaptive_control.model.fossen",
     "rov_adaptive_control.sim.integrators", "rov_adaptive_control.sim.plant",

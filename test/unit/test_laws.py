@@ -146,7 +146,7 @@ def test_tau2_real_part_when_there_is_no_real_root_and_vertex_minimises_eq_30():
 
 def test_b_bar_is_exactly_zero_with_the_papers_gains():
     law = DAC(paper_gains(H, M_LOWER, DAC_BLOCKS))
-    np.testing.assert_array_equal(law._velocity_contraction, 0.0)
+    np.testing.assert_array_equal(law._A_v, 0.0)
     eta, nu = random_measurement()
     law.step(0.0, eta, nu, random_reference(0), random_reference(H))
     assert law.last.tau2_branch in ("real_part", "root")
@@ -167,7 +167,7 @@ def test_dac_gradient_matches_finite_difference_of_its_objective(trial):
         return float(e @ e)
 
     e = law.prediction_error(U, x, nu_err, tau2, p_bar)
-    analytic = phi_gradient(2 * H * np.linalg.solve(law.gains.M_lower, e), x)
+    analytic = phi_gradient(2 * H * np.linalg.solve(law.gains.M_lower, e), x, MASKS)
     numeric = central_difference(objective, U) * MASKS
     np.testing.assert_allclose(analytic, numeric, rtol=1e-5, atol=1e-7 * np.abs(numeric).max())
 
@@ -204,7 +204,7 @@ def test_dac_update_is_minus_gamma_times_the_gradient_of_the_predicted_error():
 
 @pytest.mark.parametrize("trial", range(3))
 def test_daac_gradient_matches_finite_difference_of_Q_dot(trial):
-    """Q' depends on U through nu~^T (phi(U) + U_16 d) (the note, (50)/(52))."""
+    """Q' depends on U through nu~^T (phi(U) + U_16 d), eqs. (50)/(52)."""
     law = DAAC(random_gains(DAAC_BLOCKS))
     eta, nu = random_measurement()
     x = regressor_vectors(eta, nu)

@@ -1,6 +1,6 @@
 """Robust-adaptation options (rov_adaptive_control.control.robust): validation, off by
 default (exactly the paper's law), each option's defining property, and the applied-wrench /
-history hooks of laws.py."""
+history hooks of the laws (control/adaptation.py)."""
 import math
 
 import numpy as np

@@ -1,0 +1,187 @@
+"""What DAC and DAAC share: the estimates U, the gains, the estimate update and its norms.
+
+The update U_k <- (U_k - scale Gamma_k G_k) o mask_k of eqs. (33) (scale 1) and (52)
+(scale h), G_k the masked gradient of the design's cost, is the kernel `updated_estimates`;
+`masked_norms` gives the diagnostics' norms. Both are kernels
+(rov_adaptive_control.compilation) that the designs' compiled steps call. `AdaptiveLaw` holds
+a law's state between samples; DAC (control/dac.py) and DAAC (control/daac.py) add their
+step. The robust modifications (control/robust.py) act on the result of the raw update.
+"""
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+
+import numpy as np
+
+from rov_adaptive_control.compilation import kernel
+from rov_adaptive_control.control.gains import AdaptiveGains
+from rov_adaptive_control.control.robust import NO_ROBUST
+from rov_adaptive_control.control.tracking import as_vector
+from rov_adaptive_control.model.regressor import MASKS, N_BLOCKS, phi_gradient
+
+
+@dataclass(frozen=True, eq=False)
+class StepDiagnostics:
+    """What one control step computed, for diagnostics and logs.
+
+    eta_err, nu_err, tau : (6,). Q : the design's cost at t_n. delta_Q_pred : the change of
+    Q to t_(n+1) predicted with M_lower for M and exact cancellation. tau2_branch : "root"
+    (eq. (32)), "real_part" (eq. (46) when (32) has no real root), "vertex" (eq. (46) by
+    rule) or "none" (DAAC). U_norms : (n_blocks,) Frobenius norms of the masked U_i.
+    adapted : whether the estimates were updated at this sample.
+    """
+    t_s: float
+    eta_err: np.ndarray
+    nu_err: np.ndarray
+    tau: np.ndarray
+    Q: float
+    delta_Q_pred: float
+    tau2_branch: str
+    U_norms: np.ndarray
+    adapted: bool
+
+
+def estimate_masks(n_blocks: int) -> np.ndarray:
+    """The known structure (n_blocks, 6, 6) of the estimates: MASKS for the 15 regressor
+    blocks, all ones for DAAC's U_16; a new writable array, which is what the kernels take."""
+    return np.concatenate([MASKS, np.ones((n_blocks - N_BLOCKS, 6, 6))])
+
+
+def updated_estimates(U, masks, w, x, Gamma, gamma_scalars, scalar_gamma, scale):
+    """U_(n+1) (n, 6, 6) = (U_k - scale Gamma_k G_k) o masks_k, G = phi_gradient(w, x, masks).
+
+    U, masks, Gamma : (n, 6, 6); w : (6,); x : (n, 6), the vector each block multiplies;
+    gamma_scalars : (n,) with scalar_gamma when Gamma_k = gamma_scalars[k] I (then one
+    product per entry instead of a 6x6 matrix product, the same numbers); scale : 1 for
+    DAC's (33), h for DAAC's (52). A kernel; U is read, not written.
+    """
+    G = phi_gradient(w, x, masks)
+    n = U.shape[0]
+    if scalar_gamma:
+        step = gamma_scalars.reshape(n, 1, 1) * G
+    else:  # (Gamma_k G_k)[i, j] = sum_m Gamma_k[i, m] G_k[m, j], m in index order
+        step = (Gamma.reshape(n, 6, 6, 1) * G.reshape(n, 1, 6, 6)).sum(axis=2)
+    return (U - scale * step) * masks
+
+
+def masked_norms(U, masks):
+    """(n,) Frobenius norms of the masked blocks U_k o masks_k (U, masks (n, 6, 6)), each
+    summed over its 36 entries in row-major order. A kernel."""
+    entries = U * masks
+    squares = (entries * entries).reshape(U.shape[0], 36)
+    return np.sqrt(np.cumsum(squares, axis=1)[:, -1])
+
+
+updated_estimates = kernel(updated_estimates)
+masked_norms = kernel(masked_norms)
+
+
+class AdaptiveLaw(ABC):
+    """Common state of both designs: the gains, the estimates U (n_blocks, 6, 6), reset.
+
+    U is replaced, not written in place, by each update: an array read from `U` keeps the
+    estimates of its sample. Assigning U stores a float64 copy of (n_blocks, 6, 6).
+    """
+
+    design = ""
+    n_blocks = 0
+
+    def __init__(self, gains: AdaptiveGains, U0=None, robust=None):
+        self._masks = estimate_masks(self.n_blocks)
+        # Robust modifications of the update (control/robust.py); off = the paper's law.
+        self.robust = NO_ROBUST if robust is None else robust
+        self.robust.validate(gains.h_s)
+        self.set_gains(gains)
+        self._U0 = None if U0 is None else np.array(U0, dtype=float)
+        if self._U0 is not None and self._U0.shape != (self.n_blocks, 6, 6):
+            raise ValueError(f"U0 must have shape ({self.n_blocks}, 6, 6), got {self._U0.shape}")
+        self.last = None
+        self.reset()
+
+    @property
+    def U(self) -> np.ndarray:
+        """The estimates U_n (n_blocks, 6, 6): U[k] is U_(k+1)."""
+        return self._U
+
+    @U.setter
+    def U(self, value) -> None:
+        U = np.array(value, dtype=np.float64)
+        if U.shape != (self.n_blocks, 6, 6):
+            raise ValueError(f"U must have shape ({self.n_blocks}, 6, 6), got {U.shape}")
+        self._U = U
+
+    def initial_estimates(self) -> np.ndarray:
+        """U_i(0) = 0 (docs/equations.md, section 3)."""
+        return np.zeros((self.n_blocks, 6, 6))
+
+    def set_gains(self, gains: AdaptiveGains) -> None:
+        """Take new gains from the next step on; the estimates are kept."""
+        gains.validate()
+        if gains.n_blocks != self.n_blocks:
+            raise ValueError(f"{self.design} needs Gamma for {self.n_blocks} blocks, "
+                             f"got {gains.n_blocks}")
+        self.gains = gains
+        # The kernels' arrays: new writable float64 copies (a read-only array is another
+        # numba type, which would compile another version of a kernel).
+        self._h_s = float(gains.h_s)
+        self._K_p = np.array(gains.K_p, dtype=np.float64)
+        self._K_v = np.array(gains.K_v, dtype=np.float64)
+        self._M_lower = np.array(gains.M_lower, dtype=np.float64)
+        self._M_lower_inv = np.linalg.inv(gains.M_lower)
+        self._Gamma = np.array(gains.Gamma, dtype=np.float64)
+        # Gamma_i = alpha_i I (every grid and study here) makes Gamma_i G = alpha_i G.
+        self._gamma_scalars = self._Gamma[:, 0, 0].copy()
+        self._scalar_gamma = bool(np.array_equal(
+            self._Gamma, self._gamma_scalars[:, None, None] * np.eye(6)))
+
+    def reset(self) -> None:
+        """Restart from U0 (default: initial_estimates for the current gains), no history."""
+        self.U = self.initial_estimates() if self._U0 is None else self._U0
+        self._U_initial = self._U.copy()
+        self._history = None
+        self.last = None
+
+    def forget_history(self) -> None:
+        """Drop nu_m,n-1 and tau_(n-1) (e.g. after a gap in the samples): DAC's next step
+        then does not adapt, as at n = 0, instead of a p_bar taken across the gap."""
+        self._history = None
+
+    def set_applied_tau(self, applied_tau) -> None:
+        """The wrench actually applied over [t_n, t_(n+1)] (e.g. after saturation): DAC
+        uses it as tau_(n-1) of p_bar at the next step. Without a call it is the law's tau_n.
+        applied_tau : (6,) N and N m, body frame FRD."""
+        if self._history is not None:
+            self._history = (self._history[0], as_vector(applied_tau, "applied_tau"))
+
+    @property
+    def U_norms(self) -> np.ndarray:
+        """(n_blocks,) Frobenius norms of the masked estimates."""
+        return masked_norms(self._U, self._masks)
+
+    def _sample(self, eta_m, nu_m, ref_n, ref_n1) -> tuple:
+        """(eta_m, nu_m, eta_r,n, eta_r_dot,n, eta_r,n+1, eta_r_dot,n+1) as new float64 (6,)
+        arrays, the kernels' inputs; ValueError naming the one that is not a 6-vector."""
+        return (as_vector(eta_m, "eta_m"), as_vector(nu_m, "nu_m"),
+                as_vector(ref_n.eta_r, "ref_n.eta_r"),
+                as_vector(ref_n.eta_r_dot, "ref_n.eta_r_dot"),
+                as_vector(ref_n1.eta_r, "ref_n1.eta_r"),
+                as_vector(ref_n1.eta_r_dot, "ref_n1.eta_r_dot"))
+
+    def _robust_update(self, U_next, nu_err, U_norms) -> tuple:
+        """(U_(n+1), its norms) after the robust modifications of the raw update U_next, if
+        any are active (nu_err : nu~_n (6,) for the dead zone)."""
+        if not self.robust.active:
+            return U_next, U_norms
+        U_next = self.robust.apply(self._U, U_next, self._U_initial, self._masks, nu_err,
+                                   self._h_s)
+        return U_next, masked_norms(U_next, self._masks)
+
+    @abstractmethod
+    def step(self, t_s: float, eta_m, nu_m, ref_n, ref_n1) -> np.ndarray:
+        """tau_n (6,) N and N m, body frame FRD, then the estimates' update to n+1.
+
+        eta_m : (6,) measured NED pose; nu_m : (6,) measured body velocity (FRD).
+        ref_n, ref_n1 : references at t_n and t_(n+1) with eta_r, eta_r_dot (6,) each.
+        Raises GimbalLockError (J refused at the measured or the predicted pose) and
+        ValueError (an input that is not a 6-vector), leaving U, the history and `last`
+        as they were.
+        """

@@ -1,0 +1,141 @@
+"""DAAC (Design II): the digitalised analog speed-gradient law, paper eqs. (48)-(52).
+
+As docs/equations.md, section 6, reads the paper: d the forward difference of v_ref (51) with
+its sign corrected (D10), tau (48), the speed gradient (50) and its sampled update (52) from
+n = 0 on, U_16 (the estimate of M) starting at M_lower.
+
+Each equation is one kernel (rov_adaptive_control.compilation); `daac_step` composes them
+into one sample, which numba compiles into one native call where it is enabled and which
+runs as Python otherwise. `DAAC` keeps the state between samples.
+
+Units and frames: eta in NED (m, rad), nu and tau in the body frame FRD (m/s, rad/s; N,
+N m); vectors (6,), matrices (6, 6), the estimates U (16, 6, 6) with U[15] = U_16; h_s in s.
+"""
+import functools
+from collections import namedtuple
+
+import numpy as np
+
+from rov_adaptive_control.compilation import ENABLED, kernel
+from rov_adaptive_control.control.adaptation import (AdaptiveLaw, StepDiagnostics,
+                                                     masked_norms, updated_estimates)
+from rov_adaptive_control.control.gains import DAAC_BLOCKS, AdaptiveGains
+from rov_adaptive_control.control.products import (dot, matvec, matvec_transposed,
+                                                   quadratic_form)
+from rov_adaptive_control.control.tracking import ERRORS_OK, sample_errors
+from rov_adaptive_control.model.kinematics import gimbal_lock_error
+from rov_adaptive_control.model.regressor import N_BLOCKS, phi, phi_gradient, \
+    write_regressor_vectors
+
+M_BLOCK = N_BLOCKS  # U[M_BLOCK] is U_16, the estimate of M
+
+DAACStep = namedtuple("DAACStep", "status theta tau eta_err nu_err U_next U_norms Q delta_Q")
+DAACStep.__doc__ = """What daac_step returns. status, theta : tracking.sample_errors' (the
+rest is NaN and unread unless status is ERRORS_OK). tau : tau_n (6,); eta_err, nu_err : (6,);
+U_next : U_(n+1) (16, 6, 6) before the robust modifications; U_norms : its masked norms (16,);
+Q : 1/2 eta~^T eta~ + 1/2 nu~^T M_lower nu~; delta_Q : -h (eta~^T K_p eta~ + nu~^T K_v nu~).
+"""
+
+
+def reference_acceleration(v_ref, v_ref_next, h_s):
+    """d_n = (v_ref,n+1 - v_ref,n)/h (6,), eq. (51) with its sign corrected (D10)."""
+    return (v_ref_next - v_ref) / h_s
+
+
+def daac_tau(U, x, d, K_v, J_n, eta_err, nu_err):
+    """tau_n = phi(U_n) + U_16,n d_n - K_v nu~_n - J_n^T eta~_n, eq. (48); x (>= 15, 6)."""
+    return (phi(U, x) + matvec(U[M_BLOCK], d) - matvec(K_v, nu_err)
+            - matvec_transposed(J_n, eta_err))
+
+
+def daac_cost(M_lower, eta_err, nu_err):
+    """Q_n = 1/2 eta~^T eta~ + 1/2 nu~^T M_lower nu~ (M_lower for the unknown M)."""
+    return 0.5 * (dot(eta_err, eta_err) + quadratic_form(nu_err, M_lower, nu_err))
+
+
+def daac_cost_change(K_p, K_v, h_s, eta_err, nu_err):
+    """delta_Q_n = -h (eta~^T K_p eta~ + nu~^T K_v nu~): h times Q' at exact estimates."""
+    return -h_s * (quadratic_form(eta_err, K_p, eta_err) + quadratic_form(nu_err, K_v, nu_err))
+
+
+def daac_step(eta_m, nu_m, eta_r, eta_r_dot, eta_r_next, eta_r_dot_next, U, h_s, K_p, K_v,
+              M_lower, Gamma, gamma_scalars, scalar_gamma, masks):
+    """One DAAC sample (DAACStep): tau_n (48) from U_n, then the update (52).
+
+    eta_m, nu_m : measurement; eta_r, eta_r_dot, eta_r_next, eta_r_dot_next : references at
+    t_n and t_(n+1); U : (16, 6, 6). Gamma, gamma_scalars, scalar_gamma, masks : as
+    adaptation.updated_estimates. The speed gradient (50) of block k is masks_k o (nu~_n
+    x_k^T), with x_16 = d_n (adaptation.updated_estimates with w = nu~_n).
+    """
+    status, theta, err = sample_errors(eta_m, nu_m, eta_r, eta_r_dot, eta_r_next,
+                                       eta_r_dot_next, K_p, h_s)
+    if status != ERRORS_OK:
+        return DAACStep(status, theta, err.nu_err, err.eta_err, err.nu_err, U,
+                        np.full(U.shape[0], np.nan), np.nan, np.nan)
+    # Rows 0-14: the regressor vectors; row 15: d, the vector U_16 multiplies.
+    x = np.empty((N_BLOCKS + 1, 6))
+    write_regressor_vectors(eta_m, nu_m, x)
+    x[M_BLOCK] = reference_acceleration(err.v_ref, err.v_ref_next, h_s)
+    tau = daac_tau(U, x, x[M_BLOCK], K_v, err.J_n, err.eta_err, err.nu_err)
+    U_next = updated_estimates(U, masks, err.nu_err, x, Gamma, gamma_scalars, scalar_gamma,
+                               h_s)  # eq. (52)
+    return DAACStep(status, theta, tau, err.eta_err, err.nu_err, U_next,
+                    masked_norms(U_next, masks), daac_cost(M_lower, err.eta_err, err.nu_err),
+                    daac_cost_change(K_p, K_v, h_s, err.eta_err, err.nu_err))
+
+
+reference_acceleration = kernel(reference_acceleration)
+daac_tau = kernel(daac_tau)
+daac_cost = kernel(daac_cost)
+daac_cost_change = kernel(daac_cost_change)
+daac_step = kernel(daac_step)
+
+
+class DAAC(AdaptiveLaw):
+    """Design II, paper eqs. (48)-(52) as docs/equations.md, section 6, reads them. U[15] is
+    U_16 (estimates M)."""
+
+    design = "DAAC"
+    n_blocks = DAAC_BLOCKS
+
+    def __init__(self, gains: AdaptiveGains, U0=None, robust=None):
+        super().__init__(gains, U0, robust)
+        warm_up()
+
+    def initial_estimates(self) -> np.ndarray:
+        """U_i(0) = 0 and U_16(0) = M_lower (docs/equations.md, section 6)."""
+        U = np.zeros((self.n_blocks, 6, 6))
+        U[M_BLOCK] = self.gains.M_lower
+        return U
+
+    def speed_gradient(self, x, d, nu_err) -> np.ndarray:
+        """dQ'/dU_i (16, 6, 6), eq. (50): masks_i o (nu~ x_i^T) for the 15 regressor blocks
+        (x (15, 6)) and nu~ d^T for U_16."""
+        rows = np.concatenate([np.asarray(x, dtype=np.float64)[:N_BLOCKS],
+                               np.asarray(d, dtype=np.float64).reshape(1, 6)])
+        return phi_gradient(np.array(nu_err, dtype=np.float64), rows, self._masks)
+
+    def step(self, t_s, eta_m, nu_m, ref_n, ref_n1):
+        eta_m, nu_m, eta_r, eta_r_dot, eta_r_next, eta_r_dot_next = self._sample(
+            eta_m, nu_m, ref_n, ref_n1)
+        out = daac_step(eta_m, nu_m, eta_r, eta_r_dot, eta_r_next, eta_r_dot_next, self._U,
+                        self._h_s, self._K_p, self._K_v, self._M_lower, self._Gamma,
+                        self._gamma_scalars, self._scalar_gamma, self._masks)
+        if out.status != ERRORS_OK:
+            raise gimbal_lock_error(out.theta)
+        self._U, U_norms = self._robust_update(out.U_next, out.nu_err, out.U_norms)
+        self.last = StepDiagnostics(t_s, out.eta_err, out.nu_err, out.tau, float(out.Q),
+                                    float(out.delta_Q), "none", U_norms, True)
+        return out.tau
+
+
+@functools.cache
+def warm_up() -> None:
+    """Run daac_step once on a zero sample with the argument types DAAC.step passes, so that
+    numba loads it from its cache (or compiles it, the first time) now rather than at a
+    controller's first sample. Once per process; nothing to do without numba."""
+    if not ENABLED:
+        return
+    z6, z66, zU = np.zeros(6), np.zeros((6, 6)), np.zeros((DAAC_BLOCKS, 6, 6))
+    daac_step(z6, z6, z6, z6, z6, z6, zU, 0.05, z66, z66, np.eye(6), zU,
+              np.zeros(DAAC_BLOCKS), True, zU)

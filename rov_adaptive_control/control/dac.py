@@ -1,0 +1,228 @@
+"""DAC (Design I): the direct discrete-time speed-gradient law, paper eqs. (19)-(47).
+
+As docs/equations.md, section 5, reads the paper: tau1 (23) with its three signs corrected
+(D2), r_hat = -phi (24) (D3), b_bar and c_bar of (30) derived (D4), the minimum-norm root of
+(32) (D5) or (46), A_v = I - h M_lower^-1 K_v taken as exactly 0 below a norm of 1e-12 (D6),
+the vertex option (D7), p_bar with tau_(n-1) and no update at n = 0 (D8).
+
+Each equation is one kernel (rov_adaptive_control.compilation); `dac_step` composes them into
+one sample, which numba compiles into one native call where it is enabled and which runs as
+Python otherwise. `DAC` keeps the state between samples.
+
+Units and frames: eta in NED (m, rad), nu and tau in the body frame FRD (m/s, rad/s; N,
+N m); vectors (6,), matrices (6, 6), the estimates U (15, 6, 6); h_s in s.
+"""
+import functools
+import math
+from collections import namedtuple
+
+import numpy as np
+
+from rov_adaptive_control.compilation import ENABLED, kernel
+from rov_adaptive_control.control.adaptation import (AdaptiveLaw, StepDiagnostics,
+                                                     masked_norms, updated_estimates)
+from rov_adaptive_control.control.gains import DAC_BLOCKS, AdaptiveGains
+from rov_adaptive_control.control.products import dot, matvec, quadratic_form
+from rov_adaptive_control.control.tracking import ERRORS_OK, sample_errors
+from rov_adaptive_control.model.kinematics import gimbal_lock_error
+from rov_adaptive_control.model.regressor import N_BLOCKS, phi, write_regressor_vectors
+
+# Below this norm I - h M_lower^-1 K_v is taken as exactly zero (docs/equations.md, D6).
+ZERO_CONTRACTION_NORM = 1e-12
+# tau2_bar's branch, as the kernels return it, and its name in StepDiagnostics.
+ROOT, REAL_PART, VERTEX = 0, 1, 2
+BRANCHES = ("root", "real_part", "vertex")
+
+DACStep = namedtuple("DACStep", "status theta branch tau eta_err nu_err U_next U_norms Q "
+                                "delta_Q")
+DACStep.__doc__ = """What dac_step returns. status, theta : tracking.sample_errors' (the rest
+is NaN and unread unless status is ERRORS_OK). branch : ROOT, REAL_PART or VERTEX. tau : tau_n
+(6,); eta_err, nu_err : (6,); U_next : U_(n+1) (15, 6, 6) before the robust modifications (U
+itself when not adapted); U_norms : its masked norms (15,); Q : eq. (17); delta_Q : eq. (25).
+"""
+
+
+def tau1(K_v, M_lower, h_s, nu_err, v_ref, v_ref_next, r_hat):
+    """tau1_n = -K_v nu~_n - (M_lower/h)(v_ref,n - v_ref,n+1) - r_hat_n, eq. (23) as
+    corrected (D2). r_hat : -phi(U_n) (6,), eq. (24)."""
+    return -matvec(K_v, nu_err) - matvec(M_lower / h_s, v_ref - v_ref_next) - r_hat
+
+
+def quadratic_coefficients(A_v, K_p, h_s, eta_err, nu_err, a):
+    """(b_bar (6,), c_bar) of (30): b_bar = 2h A_v nu~_n, c_bar = 2 a^T A_p eta~_n + a^T a,
+    with A_v = I - h M_lower^-1 K_v (zeroed by the round-off rule), A_p = I - h K_p and a of
+    tracking.TrackingErrors (D4)."""
+    b_bar = matvec(2.0 * h_s * A_v, nu_err)
+    A_p = np.eye(6) - h_s * K_p
+    c_bar = quadratic_form(2.0 * a, A_p, eta_err) + dot(a, a)
+    return b_bar, c_bar
+
+
+def tau2_bar(b_bar, c_bar, h_s, vertex_rule):
+    """(tau2_bar (6,), branch): the root of h^2 |t|^2 + b_bar^T t + c_bar = 0 on the line
+    -b_bar/(2h^2) + lambda o, eq. (32), with the sign of minimum norm (+1 when o^T b_bar >= 0,
+    else -1, D5); without a real root its real part -b_bar/(2h^2), eq. (46) (REAL_PART);
+    vertex_rule takes (46) always (VERTEX, D7)."""
+    h2 = h_s ** 2
+    vertex = -b_bar / (2.0 * h2)
+    if vertex_rule:
+        return vertex, VERTEX
+    discriminant = dot(b_bar, b_bar) - 4.0 * h2 * c_bar
+    if discriminant < 0.0:
+        return vertex, REAL_PART
+    sign = 1.0 if b_bar.sum() >= 0.0 else -1.0
+    return vertex + sign * math.sqrt(discriminant / 6.0) / (2.0 * h2), ROOT
+
+
+def p_bar(M_lower, h_s, nu_m, nu_prev, tau_prev):
+    """p_bar_n = M_lower (nu_m,n - nu_m,n-1)/h - tau_(n-1) (6,), Sec. III-C with tau_(n-1)
+    (D8): the plant term p over the last sample, from the measured velocity change."""
+    return matvec(M_lower, nu_m - nu_prev) / h_s - tau_prev
+
+
+def prediction_error(A_v, M_lower_inv, h_s, nu_err, tau2, p_bar_n, r_hat):
+    """e_n (6,) = A_v nu~_n + h M_lower^-1 (tau2_n + p_bar_n - r_hat_n): the predicted
+    nu~_(n+1) with M_lower for M, whose |e|^2 the update (33)-(34) descends."""
+    return matvec(A_v, nu_err) + matvec(h_s * M_lower_inv, tau2 + p_bar_n - r_hat)
+
+
+def predicted_cost_change(h_s, tau2_bar_n, b_bar, c_bar, eta_err, nu_err, eta_decay,
+                          nu_decay):
+    """delta_Q_n of eq. (25) at tau2_bar_n: h^2 |tau2_bar|^2 + b_bar^T tau2_bar + c_bar +
+    eta~^T (A_p^T A_p - I) eta~ + nu~^T (A_v^T A_v - I) nu~ (eta_decay, nu_decay the two
+    matrices)."""
+    return (h_s * h_s * dot(tau2_bar_n, tau2_bar_n) + dot(b_bar, tau2_bar_n) + c_bar
+            + quadratic_form(eta_err, eta_decay, eta_err)
+            + quadratic_form(nu_err, nu_decay, nu_err))
+
+
+def cost(eta_err, nu_err):
+    """Q_n = |eta~_n|^2 + |nu~_n|^2, eq. (17)."""
+    return dot(eta_err, eta_err) + dot(nu_err, nu_err)
+
+
+def dac_step(eta_m, nu_m, eta_r, eta_r_dot, eta_r_next, eta_r_dot_next, U, adapt, nu_prev,
+             tau_prev, h_s, K_p, K_v, M_lower, M_lower_inv, A_v, eta_decay, nu_decay,
+             vertex_rule, Gamma, gamma_scalars, scalar_gamma, masks):
+    """One DAC sample (DACStep): tau_n (22) from U_n, then the raw update (33)-(34).
+
+    eta_m, nu_m : measurement; eta_r, eta_r_dot, eta_r_next, eta_r_dot_next : references at
+    t_n and t_(n+1). adapt : whether nu_prev = nu_m,n-1 and tau_prev = tau_(n-1) exist (no
+    update otherwise, as at n = 0). A_v : I - h M_lower^-1 K_v after the round-off rule;
+    eta_decay, nu_decay : A_p^T A_p - I and A_v^T A_v - I. Gamma, gamma_scalars,
+    scalar_gamma, masks : as adaptation.updated_estimates. Order within the sample as
+    docs/equations.md, section 5: errors and regressor at n, tau_n from U_n, U_(n+1).
+    """
+    status, theta, err = sample_errors(eta_m, nu_m, eta_r, eta_r_dot, eta_r_next,
+                                       eta_r_dot_next, K_p, h_s)
+    if status != ERRORS_OK:
+        return DACStep(status, theta, VERTEX, err.nu_err, err.eta_err, err.nu_err, U,
+                       np.full(U.shape[0], np.nan), np.nan, np.nan)
+    x = np.empty((N_BLOCKS, 6))
+    write_regressor_vectors(eta_m, nu_m, x)
+    r_hat = -phi(U, x)  # eq. (24)
+    tau1_n = tau1(K_v, M_lower, h_s, err.nu_err, err.v_ref, err.v_ref_next, r_hat)
+    b_bar, c_bar = quadratic_coefficients(A_v, K_p, h_s, err.eta_err, err.nu_err, err.a)
+    tau2_bar_n, branch = tau2_bar(b_bar, c_bar, h_s, vertex_rule)
+    tau2 = matvec(M_lower, tau2_bar_n)  # eq. (31)
+    tau = tau1_n + tau2  # eq. (22)
+    if adapt:
+        e = prediction_error(A_v, M_lower_inv, h_s, err.nu_err, tau2,
+                             p_bar(M_lower, h_s, nu_m, nu_prev, tau_prev), r_hat)
+        # d|e|^2/dphi = 2h M_lower^-1 e (M_lower symmetric); G_k = S_k o (that x_k^T).
+        U_next = updated_estimates(U, masks, matvec(2.0 * h_s * M_lower_inv, e), x, Gamma,
+                                   gamma_scalars, scalar_gamma, 1.0)  # eq. (33)
+    else:
+        U_next = U
+    delta_Q = predicted_cost_change(h_s, tau2_bar_n, b_bar, c_bar, err.eta_err, err.nu_err,
+                                    eta_decay, nu_decay)
+    return DACStep(status, theta, branch, tau, err.eta_err, err.nu_err, U_next,
+                   masked_norms(U_next, masks), cost(err.eta_err, err.nu_err), delta_Q)
+
+
+tau1 = kernel(tau1)
+quadratic_coefficients = kernel(quadratic_coefficients)
+tau2_bar = kernel(tau2_bar)
+p_bar = kernel(p_bar)
+prediction_error = kernel(prediction_error)
+predicted_cost_change = kernel(predicted_cost_change)
+cost = kernel(cost)
+dac_step = kernel(dac_step)
+
+
+class DAC(AdaptiveLaw):
+    """Design I, paper eqs. (19)-(47) as docs/equations.md, section 5, reads them."""
+
+    design = "DAC"
+    n_blocks = DAC_BLOCKS
+
+    def __init__(self, gains: AdaptiveGains, U0=None, enforce_sampling_conditions: bool = True,
+                 robust=None):
+        self.enforce_sampling_conditions = enforce_sampling_conditions
+        super().__init__(gains, U0, robust)
+        warm_up()
+
+    def set_gains(self, gains: AdaptiveGains) -> None:
+        if self.enforce_sampling_conditions:
+            gains.validate_sampling_conditions()
+        super().set_gains(gains)
+        A_v = np.eye(6) - gains.h_s * self._M_lower_inv @ gains.K_v
+        if np.linalg.norm(A_v) < ZERO_CONTRACTION_NORM:
+            A_v = np.zeros((6, 6))  # the round-off rule, D6
+        A_p = np.eye(6) - gains.h_s * gains.K_p
+        self._A_v = A_v
+        self._eta_decay = A_p.T @ A_p - np.eye(6)
+        self._nu_decay = A_v.T @ A_v - np.eye(6)
+        self._vertex_rule = gains.tau2_rule == "vertex"
+
+    def tau2_bar(self, b_bar, c_bar: float) -> tuple:
+        """(tau2_bar (6,), branch name): eq. (32) with the minimum-norm root, else eq. (46)
+        (the kernel tau2_bar at the current gains)."""
+        value, branch = tau2_bar(np.array(b_bar, dtype=np.float64), float(c_bar), self._h_s,
+                                 self._vertex_rule)
+        return value, BRANCHES[branch]
+
+    def prediction_error(self, U, x, nu_err, tau2, p_bar_n, r_hat=None) -> np.ndarray:
+        """e (6,) of the update (33)-(34) (the kernel prediction_error at the current gains).
+
+        U : (15, 6, 6); x : (15, 6) regressor vectors; r_hat : -phi(U, x) (6,) when the
+        caller has it already.
+        """
+        if r_hat is None:
+            r_hat = -phi(np.array(U, dtype=np.float64), np.array(x, dtype=np.float64))
+        return prediction_error(self._A_v, self._M_lower_inv, self._h_s,
+                                *(np.array(v, dtype=np.float64)
+                                  for v in (nu_err, tau2, p_bar_n, r_hat)))
+
+    def step(self, t_s, eta_m, nu_m, ref_n, ref_n1):
+        eta_m, nu_m, eta_r, eta_r_dot, eta_r_next, eta_r_dot_next = self._sample(
+            eta_m, nu_m, ref_n, ref_n1)
+        adapt = self._history is not None  # no nu_m,-1 and tau_-1 at n = 0
+        nu_prev, tau_prev = self._history if adapt else (nu_m, nu_m)  # unread then
+        out = dac_step(eta_m, nu_m, eta_r, eta_r_dot, eta_r_next, eta_r_dot_next, self._U,
+                       adapt, nu_prev, tau_prev, self._h_s, self._K_p, self._K_v,
+                       self._M_lower, self._M_lower_inv, self._A_v, self._eta_decay,
+                       self._nu_decay, self._vertex_rule, self._Gamma, self._gamma_scalars,
+                       self._scalar_gamma, self._masks)
+        if out.status != ERRORS_OK:
+            raise gimbal_lock_error(out.theta)
+        U_next, U_norms = (self._robust_update(out.U_next, out.nu_err, out.U_norms) if adapt
+                           else (out.U_next, out.U_norms))
+        self._U = U_next
+        tau = out.tau
+        self._history = (nu_m, tau.copy())
+        self.last = StepDiagnostics(t_s, out.eta_err, out.nu_err, tau, float(out.Q),
+                                    float(out.delta_Q), BRANCHES[out.branch], U_norms, adapt)
+        return tau
+
+
+@functools.cache
+def warm_up() -> None:
+    """Run dac_step once on a zero sample with the argument types DAC.step passes, so that
+    numba loads it from its cache (or compiles it, the first time) now rather than at a
+    controller's first sample. Once per process; nothing to do without numba."""
+    if not ENABLED:
+        return
+    z6, z66, zU = np.zeros(6), np.zeros((6, 6)), np.zeros((N_BLOCKS, 6, 6))
+    dac_step(z6, z6, z6, z6, z6, z6, zU, True, z6, z6, 0.05, z66, z66, np.eye(6), np.eye(6),
+             z66, z66, z66, False, zU, np.zeros(N_BLOCKS), True, zU)
