@@ -1,7 +1,7 @@
 """What DAC and DAAC share: the estimates U, the gains, the estimate update and its norms.
 
 The update U_k <- (U_k - scale Gamma_k G_k) o mask_k of eqs. (33) (scale 1) and (52)
-(scale h), G_k the masked gradient of the design's cost, is the kernel `updated_estimates`;
+(scale h), G_k the gradient of the design's cost, is the kernel `updated_estimates`;
 `masked_norms` gives the diagnostics' norms. Both are kernels
 (rov_adaptive_control.compilation) that the designs' compiled steps call. `AdaptiveLaw` holds
 a law's state between samples; DAC (control/dac.py) and DAAC (control/daac.py) add their
@@ -16,7 +16,7 @@ from rov_adaptive_control.compilation import kernel
 from rov_adaptive_control.control.gains import AdaptiveGains
 from rov_adaptive_control.control.robust import NO_ROBUST
 from rov_adaptive_control.control.tracking import as_vector
-from rov_adaptive_control.model.regressor import MASKS, N_BLOCKS, phi_gradient
+from rov_adaptive_control.model.regressor import MASKS, N_BLOCKS
 
 
 @dataclass(frozen=True, eq=False)
@@ -46,15 +46,14 @@ def estimate_masks(n_blocks: int) -> np.ndarray:
     return np.concatenate([MASKS, np.ones((n_blocks - N_BLOCKS, 6, 6))])
 
 
-def updated_estimates(U, masks, w, x, Gamma, gamma_scalars, scalar_gamma, scale):
-    """U_(n+1) (n, 6, 6) = (U_k - scale Gamma_k G_k) o masks_k, G = phi_gradient(w, x, masks).
+def updated_estimates(U, G, Gamma, gamma_scalars, scalar_gamma, scale, masks):
+    """U_(n+1) (n, 6, 6) = (U_k - scale Gamma_k G_k) o masks_k, eq. (33) or (52).
 
-    U, masks, Gamma : (n, 6, 6); w : (6,); x : (n, 6), the vector each block multiplies;
-    gamma_scalars : (n,) with scalar_gamma when Gamma_k = gamma_scalars[k] I (then one
-    product per entry instead of a 6x6 matrix product, the same numbers); scale : 1 for
-    DAC's (33), h for DAAC's (52). A kernel; U is read, not written.
+    U, G (the gradient), Gamma, masks : (n, 6, 6); gamma_scalars : (n,) with scalar_gamma
+    when Gamma_k = gamma_scalars[k] I (then one product per entry instead of a 6x6 matrix
+    product, the same numbers); scale : 1 for DAC's (33), h for DAAC's (52). A kernel; U is
+    read, not written.
     """
-    G = phi_gradient(w, x, masks)
     n = U.shape[0]
     if scalar_gamma:
         step = gamma_scalars.reshape(n, 1, 1) * G

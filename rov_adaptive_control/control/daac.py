@@ -24,8 +24,8 @@ from rov_adaptive_control.control.products import (dot, matvec, matvec_transpose
                                                    quadratic_form)
 from rov_adaptive_control.control.tracking import ERRORS_OK, sample_errors
 from rov_adaptive_control.model.kinematics import gimbal_lock_error
-from rov_adaptive_control.model.regressor import N_BLOCKS, phi, phi_gradient, \
-    write_regressor_vectors
+from rov_adaptive_control.model.regressor import (N_BLOCKS, phi, phi_gradient,
+                                                  write_regressor_vectors)
 
 M_BLOCK = N_BLOCKS  # U[M_BLOCK] is U_16, the estimate of M
 
@@ -48,6 +48,15 @@ def daac_tau(U, x, d, K_v, J_n, eta_err, nu_err):
             - matvec_transposed(J_n, eta_err))
 
 
+def speed_gradient(x, d, nu_err):
+    """dQ'/dU (16, 6, 6), eq. (50): S_k o (nu~_n x_k^T) for the 15 regressor blocks (x (>=
+    15, 6)) and nu~_n d_n^T for U_16."""
+    G = np.empty((N_BLOCKS + 1, 6, 6))
+    G[:N_BLOCKS] = phi_gradient(nu_err, x)
+    G[M_BLOCK] = np.outer(nu_err, d)
+    return G
+
+
 def daac_cost(M_lower, eta_err, nu_err):
     """Q_n = 1/2 eta~^T eta~ + 1/2 nu~^T M_lower nu~ (M_lower for the unknown M)."""
     return 0.5 * (dot(eta_err, eta_err) + quadratic_form(nu_err, M_lower, nu_err))
@@ -64,21 +73,19 @@ def daac_step(eta_m, nu_m, eta_r, eta_r_dot, eta_r_next, eta_r_dot_next, U, h_s,
 
     eta_m, nu_m : measurement; eta_r, eta_r_dot, eta_r_next, eta_r_dot_next : references at
     t_n and t_(n+1); U : (16, 6, 6). Gamma, gamma_scalars, scalar_gamma, masks : as
-    adaptation.updated_estimates. The speed gradient (50) of block k is masks_k o (nu~_n
-    x_k^T), with x_16 = d_n (adaptation.updated_estimates with w = nu~_n).
+    adaptation.updated_estimates.
     """
     status, theta, err = sample_errors(eta_m, nu_m, eta_r, eta_r_dot, eta_r_next,
                                        eta_r_dot_next, K_p, h_s)
     if status != ERRORS_OK:
         return DAACStep(status, theta, err.nu_err, err.eta_err, err.nu_err, U,
                         np.full(U.shape[0], np.nan), np.nan, np.nan)
-    # Rows 0-14: the regressor vectors; row 15: d, the vector U_16 multiplies.
-    x = np.empty((N_BLOCKS + 1, 6))
+    x = np.empty((N_BLOCKS, 6))
     write_regressor_vectors(eta_m, nu_m, x)
-    x[M_BLOCK] = reference_acceleration(err.v_ref, err.v_ref_next, h_s)
-    tau = daac_tau(U, x, x[M_BLOCK], K_v, err.J_n, err.eta_err, err.nu_err)
-    U_next = updated_estimates(U, masks, err.nu_err, x, Gamma, gamma_scalars, scalar_gamma,
-                               h_s)  # eq. (52)
+    d = reference_acceleration(err.v_ref, err.v_ref_next, h_s)
+    tau = daac_tau(U, x, d, K_v, err.J_n, err.eta_err, err.nu_err)
+    U_next = updated_estimates(U, speed_gradient(x, d, err.nu_err), Gamma, gamma_scalars,
+                               scalar_gamma, h_s, masks)  # eq. (52)
     return DAACStep(status, theta, tau, err.eta_err, err.nu_err, U_next,
                     masked_norms(U_next, masks), daac_cost(M_lower, err.eta_err, err.nu_err),
                     daac_cost_change(K_p, K_v, h_s, err.eta_err, err.nu_err))
@@ -86,6 +93,7 @@ def daac_step(eta_m, nu_m, eta_r, eta_r_dot, eta_r_next, eta_r_dot_next, U, h_s,
 
 reference_acceleration = kernel(reference_acceleration)
 daac_tau = kernel(daac_tau)
+speed_gradient = kernel(speed_gradient)
 daac_cost = kernel(daac_cost)
 daac_cost_change = kernel(daac_cost_change)
 daac_step = kernel(daac_step)
@@ -109,11 +117,9 @@ class DAAC(AdaptiveLaw):
         return U
 
     def speed_gradient(self, x, d, nu_err) -> np.ndarray:
-        """dQ'/dU_i (16, 6, 6), eq. (50): masks_i o (nu~ x_i^T) for the 15 regressor blocks
-        (x (15, 6)) and nu~ d^T for U_16."""
-        rows = np.concatenate([np.asarray(x, dtype=np.float64)[:N_BLOCKS],
-                               np.asarray(d, dtype=np.float64).reshape(1, 6)])
-        return phi_gradient(np.array(nu_err, dtype=np.float64), rows, self._masks)
+        """dQ'/dU_i (16, 6, 6), eq. (50) (the kernel speed_gradient): S_i o (nu~ x_i^T) for
+        the 15 regressor blocks (x (15, 6)) and nu~ d^T for U_16."""
+        return speed_gradient(*(np.array(v, dtype=np.float64) for v in (x, d, nu_err)))
 
     def step(self, t_s, eta_m, nu_m, ref_n, ref_n1):
         eta_m, nu_m, eta_r, eta_r_dot, eta_r_next, eta_r_dot_next = self._sample(

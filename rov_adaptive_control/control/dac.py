@@ -25,7 +25,8 @@ from rov_adaptive_control.control.gains import DAC_BLOCKS, AdaptiveGains
 from rov_adaptive_control.control.products import dot, matvec, quadratic_form
 from rov_adaptive_control.control.tracking import ERRORS_OK, sample_errors
 from rov_adaptive_control.model.kinematics import gimbal_lock_error
-from rov_adaptive_control.model.regressor import N_BLOCKS, phi, write_regressor_vectors
+from rov_adaptive_control.model.regressor import (N_BLOCKS, phi, phi_gradient,
+                                                  write_regressor_vectors)
 
 # Below this norm I - h M_lower^-1 K_v is taken as exactly zero (docs/equations.md, D6).
 ZERO_CONTRACTION_NORM = 1e-12
@@ -86,6 +87,12 @@ def prediction_error(A_v, M_lower_inv, h_s, nu_err, tau2, p_bar_n, r_hat):
     return matvec(A_v, nu_err) + matvec(h_s * M_lower_inv, tau2 + p_bar_n - r_hat)
 
 
+def error_gradient(M_lower_inv, h_s, e, x):
+    """G (15, 6, 6) = d|e_n|^2/dU = S_k o (2h M_lower^-1 e_n x_k^T), the gradient of (34)
+    that the update (33) descends: d|e|^2/dphi = 2h M_lower^-1 e (M_lower symmetric)."""
+    return phi_gradient(matvec(2.0 * h_s * M_lower_inv, e), x)
+
+
 def predicted_cost_change(h_s, tau2_bar_n, b_bar, c_bar, eta_err, nu_err, eta_decay,
                           nu_decay):
     """delta_Q_n of eq. (25) at tau2_bar_n: h^2 |tau2_bar|^2 + b_bar^T tau2_bar + c_bar +
@@ -129,9 +136,8 @@ def dac_step(eta_m, nu_m, eta_r, eta_r_dot, eta_r_next, eta_r_dot_next, U, adapt
     if adapt:
         e = prediction_error(A_v, M_lower_inv, h_s, err.nu_err, tau2,
                              p_bar(M_lower, h_s, nu_m, nu_prev, tau_prev), r_hat)
-        # d|e|^2/dphi = 2h M_lower^-1 e (M_lower symmetric); G_k = S_k o (that x_k^T).
-        U_next = updated_estimates(U, masks, matvec(2.0 * h_s * M_lower_inv, e), x, Gamma,
-                                   gamma_scalars, scalar_gamma, 1.0)  # eq. (33)
+        U_next = updated_estimates(U, error_gradient(M_lower_inv, h_s, e, x), Gamma,
+                                   gamma_scalars, scalar_gamma, 1.0, masks)  # eq. (33)
     else:
         U_next = U
     delta_Q = predicted_cost_change(h_s, tau2_bar_n, b_bar, c_bar, err.eta_err, err.nu_err,
@@ -145,6 +151,7 @@ quadratic_coefficients = kernel(quadratic_coefficients)
 tau2_bar = kernel(tau2_bar)
 p_bar = kernel(p_bar)
 prediction_error = kernel(prediction_error)
+error_gradient = kernel(error_gradient)
 predicted_cost_change = kernel(predicted_cost_change)
 cost = kernel(cost)
 dac_step = kernel(dac_step)

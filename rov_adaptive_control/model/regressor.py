@@ -103,11 +103,10 @@ def phi(U, x):
     return np.cumsum(terms, axis=1)[:, -1].copy()
 
 
-def phi_gradient(w, x, masks):
-    """d(w^T phi)/dU (n, 6, 6): masks_k o (w x_k^T) for each block k, w (6,), x (n, 6),
-    masks (n, 6, 6). With MASKS for the 15 regressor blocks; a further block with mask all
-    ones and x_k = d is d(w^T U_k d)/dU_k = w d^T (DAAC's U_16). A kernel."""
-    return masks * (w.reshape(1, 6, 1) * x.reshape(x.shape[0], 1, 6))
+def phi_gradient(w, x):
+    """d(w^T phi(U))/dU (15, 6, 6) = MASKS_k o (w x_k^T) for each block k; w (6,), x (>= 15,
+    6). A kernel."""
+    return MASKS * (w.reshape(1, 6, 1) * x[:N_BLOCKS].reshape(N_BLOCKS, 1, 6))
 
 
 write_gravity_regressors = kernel(write_gravity_regressors)

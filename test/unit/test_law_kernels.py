@@ -84,16 +84,15 @@ KERNEL_CASES = [
     (tracking.pose_error, lambda: (pose(), pose())),
     (tracking.sample_errors, errors_args),
     (regressor.phi, lambda: (RNG.normal(size=(16, 6, 6)), RNG.normal(size=(16, 6)))),
-    (regressor.phi_gradient, lambda: (vec(), RNG.normal(size=(16, 6)),
-                                      adaptation.estimate_masks(16))),
+    (regressor.phi_gradient, lambda: (vec(), RNG.normal(size=(15, 6)))),
     (adaptation.updated_estimates, lambda: (RNG.normal(size=(16, 6, 6)),
-                                            adaptation.estimate_masks(16), vec(),
-                                            RNG.normal(size=(16, 6)), *gamma_args(16, True),
-                                            H)),
+                                            RNG.normal(size=(16, 6, 6)),
+                                            *gamma_args(16, True), H,
+                                            adaptation.estimate_masks(16))),
     (adaptation.updated_estimates, lambda: (RNG.normal(size=(15, 6, 6)),
-                                            adaptation.estimate_masks(15), vec(),
-                                            RNG.normal(size=(15, 6)), *gamma_args(15, False),
-                                            1.0)),
+                                            RNG.normal(size=(15, 6, 6)),
+                                            *gamma_args(15, False), 1.0,
+                                            adaptation.estimate_masks(15))),
     (adaptation.masked_norms, lambda: (RNG.normal(size=(16, 6, 6)),
                                        adaptation.estimate_masks(16))),
     (dac.tau1, lambda: (mat(), mat(), H, vec(), vec(), vec(), vec())),
@@ -102,14 +101,16 @@ KERNEL_CASES = [
     (dac.tau2_bar, lambda: (vec(), -1.0, H, True)),
     (dac.p_bar, lambda: (mat(), H, vec(), vec(), vec())),
     (dac.prediction_error, lambda: (mat(), mat(), H, vec(), vec(), vec(), vec())),
+    (dac.error_gradient, lambda: (mat(), H, vec(), RNG.normal(size=(15, 6)))),
     (dac.predicted_cost_change, lambda: (H, vec(), vec(), 0.3, vec(), vec(), mat(), mat())),
     (dac.cost, lambda: (vec(), vec())),
     (dac.dac_step, lambda: dac_step_args(True, True, False)),
     (dac.dac_step, lambda: dac_step_args(True, False, False)),
     (dac.dac_step, lambda: dac_step_args(False, True, True)),
     (daac.reference_acceleration, lambda: (vec(), vec(), H)),
-    (daac.daac_tau, lambda: (RNG.normal(size=(16, 6, 6)), RNG.normal(size=(16, 6)), vec(),
+    (daac.daac_tau, lambda: (RNG.normal(size=(16, 6, 6)), RNG.normal(size=(15, 6)), vec(),
                              mat(), mat(), vec(), vec())),
+    (daac.speed_gradient, lambda: (RNG.normal(size=(15, 6)), vec(), vec())),
     (daac.daac_cost, lambda: (mat(), vec(), vec())),
     (daac.daac_cost_change, lambda: (mat(), mat(), H, vec(), vec())),
     (daac.daac_step, lambda: daac_step_args(True)),
@@ -151,18 +152,17 @@ def test_write_regressor_vectors_gives_the_bits_of_its_python_source():
 
 
 def test_matrix_gamma_of_alpha_I_gives_the_scalar_path_exactly():
-    U, masks = RNG.normal(size=(16, 6, 6)), adaptation.estimate_masks(16)
-    w, x = vec(), RNG.normal(size=(16, 6))
+    U, G, masks = RNG.normal(size=(16, 6, 6)), RNG.normal(size=(16, 6, 6)), \
+        adaptation.estimate_masks(16)
     alphas = RNG.uniform(1, 300, 16)
     Gamma = alphas[:, None, None] * np.eye(6)
-    scalar = adaptation.updated_estimates(U, masks, w, x, Gamma, alphas, True, H)
-    matrix = adaptation.updated_estimates(U, masks, w, x, Gamma, alphas, False, H)
+    scalar = adaptation.updated_estimates(U, G, Gamma, alphas, True, H, masks)
+    matrix = adaptation.updated_estimates(U, G, Gamma, alphas, False, H, masks)
     np.testing.assert_array_equal(scalar, matrix)
     full = RNG.normal(size=(16, 6, 6))
-    G = masks * np.einsum("i,kj->kij", w, x)
     expected = (U - H * np.einsum("kim,kmj->kij", full, G)) * masks
     np.testing.assert_allclose(
-        adaptation.updated_estimates(U, masks, w, x, full, alphas, False, H), expected,
+        adaptation.updated_estimates(U, G, full, alphas, False, H, masks), expected,
         rtol=1e-13, atol=1e-13 * np.abs(expected).max())
 
 

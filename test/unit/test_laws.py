@@ -167,7 +167,7 @@ def test_dac_gradient_matches_finite_difference_of_its_objective(trial):
         return float(e @ e)
 
     e = law.prediction_error(U, x, nu_err, tau2, p_bar)
-    analytic = phi_gradient(2 * H * np.linalg.solve(law.gains.M_lower, e), x, MASKS)
+    analytic = phi_gradient(2 * H * np.linalg.solve(law.gains.M_lower, e), x)
     numeric = central_difference(objective, U) * MASKS
     np.testing.assert_allclose(analytic, numeric, rtol=1e-5, atol=1e-7 * np.abs(numeric).max())
 
