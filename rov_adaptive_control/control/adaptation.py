@@ -1,14 +1,14 @@
 """What DAC and DAAC share: the estimates U, the gains, the estimate update and its norms.
 
 The update U_k <- (U_k - scale Gamma_k G_k) o mask_k of eqs. (33) (scale 1) and (52)
-(scale h), G_k the gradient of the design's cost, is the kernel `updated_estimates`;
+(scale h), G_k the gradient of the design's cost, is the kernel `write_updated_estimates`;
 `masked_norms` gives the diagnostics' norms. Both are kernels
 (rov_adaptive_control.compilation) that the designs' compiled steps call. `AdaptiveLaw` holds
 a law's state between samples; DAC (control/dac.py) and DAAC (control/daac.py) add their
 step. The robust modifications (control/robust.py) act on the result of the raw update.
 """
 from abc import ABC, abstractmethod
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -17,17 +17,19 @@ from rov_adaptive_control.control.gains import AdaptiveGains
 from rov_adaptive_control.control.robust import NO_ROBUST
 from rov_adaptive_control.control.tracking import as_vector
 from rov_adaptive_control.model.regressor import MASKS, N_BLOCKS
+from rov_adaptive_control.products import (block_matmul, block_scale, masked_axpy,
+                                          masked_block_norms)
 
 
-@dataclass(frozen=True, eq=False)
-class StepDiagnostics:
-    """What one control step computed, for diagnostics and logs.
+class StepDiagnostics(NamedTuple):
+    """What one control step computed, for diagnostics and logs (immutable).
 
     eta_err, nu_err, tau : (6,). Q : the design's cost at t_n. delta_Q_pred : the change of
     Q to t_(n+1) predicted with M_lower for M and exact cancellation. tau2_branch : "root"
     (eq. (32)), "real_part" (eq. (46) when (32) has no real root), "vertex" (eq. (46) by
     rule) or "none" (DAAC). U_norms : (n_blocks,) Frobenius norms of the masked U_i.
-    adapted : whether the estimates were updated at this sample.
+    adapted : whether the estimates were updated at this sample. A NamedTuple: built at
+    every sample, it costs a third of a frozen dataclass.
     """
     t_s: float
     eta_err: np.ndarray
@@ -46,31 +48,25 @@ def estimate_masks(n_blocks: int) -> np.ndarray:
     return np.concatenate([MASKS, np.ones((n_blocks - N_BLOCKS, 6, 6))])
 
 
-def updated_estimates(U, G, Gamma, gamma_scalars, scalar_gamma, scale, masks):
-    """U_(n+1) (n, 6, 6) = (U_k - scale Gamma_k G_k) o masks_k, eq. (33) or (52).
+def write_updated_estimates(U, G, Gamma, gamma_scalars, scalar_gamma, scale, masks, U_next):
+    """U_(n+1) = (U_k - scale Gamma_k G_k) o masks_k into U_next (n, 6, 6), eq. (33) or (52).
 
-    U, G (the gradient), Gamma, masks : (n, 6, 6); gamma_scalars : (n,) with scalar_gamma
-    when Gamma_k = gamma_scalars[k] I (then one product per entry instead of a 6x6 matrix
-    product, the same numbers); scale : 1 for DAC's (33), h for DAAC's (52). A kernel; U is
-    read, not written.
+    U, G (the gradient), Gamma, masks : (n, 6, 6); gamma_scalars : (n,), used when
+    scalar_gamma (Gamma_k = gamma_scalars[k] I: one product per entry instead of a 6x6
+    matrix product, the same numbers); scale : 1 for DAC's (33), h for DAAC's (52). A
+    kernel; U_next may be U.
     """
-    n = U.shape[0]
-    if scalar_gamma:
-        step = gamma_scalars.reshape(n, 1, 1) * G
-    else:  # (Gamma_k G_k)[i, j] = sum_m Gamma_k[i, m] G_k[m, j], m in index order
-        step = (Gamma.reshape(n, 6, 6, 1) * G.reshape(n, 1, 6, 6)).sum(axis=2)
-    return (U - scale * step) * masks
+    step = block_scale(gamma_scalars, G) if scalar_gamma else block_matmul(Gamma, G)
+    masked_axpy(masks, U, -scale, step, U_next)
 
 
 def masked_norms(U, masks):
-    """(n,) Frobenius norms of the masked blocks U_k o masks_k (U, masks (n, 6, 6)), each
-    summed over its 36 entries in row-major order. A kernel."""
-    entries = U * masks
-    squares = (entries * entries).reshape(U.shape[0], 36)
-    return np.sqrt(np.cumsum(squares, axis=1)[:, -1])
+    """(n,) Frobenius norms of the masked blocks U_k o masks_k (U, masks (n, 6, 6)). A
+    kernel."""
+    return masked_block_norms(U, masks)
 
 
-updated_estimates = kernel(updated_estimates)
+write_updated_estimates = kernel(write_updated_estimates)
 masked_norms = kernel(masked_norms)
 
 
@@ -95,6 +91,17 @@ class AdaptiveLaw(ABC):
             raise ValueError(f"U0 must have shape ({self.n_blocks}, 6, 6), got {self._U0.shape}")
         self.last = None
         self.reset()
+
+    @property
+    def robust(self):
+        """The robust modifications of the update (RobustAdaptation); NO_ROBUST = the
+        paper's law. Assignable between steps."""
+        return self._robust
+
+    @robust.setter
+    def robust(self, value) -> None:
+        self._robust = value
+        self._robust_active = value.active
 
     @property
     def U(self) -> np.ndarray:
@@ -156,22 +163,13 @@ class AdaptiveLaw(ABC):
         """(n_blocks,) Frobenius norms of the masked estimates."""
         return masked_norms(self._U, self._masks)
 
-    def _sample(self, eta_m, nu_m, ref_n, ref_n1) -> tuple:
-        """(eta_m, nu_m, eta_r,n, eta_r_dot,n, eta_r,n+1, eta_r_dot,n+1) as new float64 (6,)
-        arrays, the kernels' inputs; ValueError naming the one that is not a 6-vector."""
-        return (as_vector(eta_m, "eta_m"), as_vector(nu_m, "nu_m"),
-                as_vector(ref_n.eta_r, "ref_n.eta_r"),
-                as_vector(ref_n.eta_r_dot, "ref_n.eta_r_dot"),
-                as_vector(ref_n1.eta_r, "ref_n1.eta_r"),
-                as_vector(ref_n1.eta_r_dot, "ref_n1.eta_r_dot"))
-
     def _robust_update(self, U_next, nu_err, U_norms) -> tuple:
         """(U_(n+1), its norms) after the robust modifications of the raw update U_next, if
         any are active (nu_err : nu~_n (6,) for the dead zone)."""
-        if not self.robust.active:
+        if not self._robust_active:
             return U_next, U_norms
-        U_next = self.robust.apply(self._U, U_next, self._U_initial, self._masks, nu_err,
-                                   self._h_s)
+        U_next = self._robust.apply(self._U, U_next, self._U_initial, self._masks, nu_err,
+                                    self._h_s)
         return U_next, masked_norms(U_next, self._masks)
 
     @abstractmethod

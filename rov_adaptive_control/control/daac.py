@@ -18,24 +18,20 @@ import numpy as np
 
 from rov_adaptive_control.compilation import ENABLED, kernel
 from rov_adaptive_control.control.adaptation import (AdaptiveLaw, StepDiagnostics,
-                                                     masked_norms, updated_estimates)
+                                                     masked_norms, write_updated_estimates)
 from rov_adaptive_control.control.gains import DAAC_BLOCKS, AdaptiveGains
-from rov_adaptive_control.control.products import (dot, matvec, matvec_transposed,
-                                                   quadratic_form)
-from rov_adaptive_control.control.tracking import ERRORS_OK, sample_errors
+from rov_adaptive_control.products import (dot, matvec, matvec_transposed, outer,
+                                          quadratic_form)
+from rov_adaptive_control.control.tracking import (ERRORS_OK, ETA_M, NU_M, sample_errors,
+                                                   stack_sample)
 from rov_adaptive_control.model.kinematics import gimbal_lock_error
 from rov_adaptive_control.model.regressor import (N_BLOCKS, phi, phi_gradient,
                                                   write_regressor_vectors)
 
 M_BLOCK = N_BLOCKS  # U[M_BLOCK] is U_16, the estimate of M
-
-DAACStep = namedtuple("DAACStep", "status theta tau eta_err nu_err U_next U_norms Q delta_Q")
-DAACStep.__doc__ = """What daac_step returns. status, theta : tracking.sample_errors' (the
-rest is NaN and unread unless status is ERRORS_OK). tau : tau_n (6,); eta_err, nu_err : (6,);
-U_next : U_(n+1) (16, 6, 6) before the robust modifications; U_norms : its masked norms (16,);
-Q : 1/2 eta~^T eta~ + 1/2 nu~^T M_lower nu~; delta_Q : -h (eta~^T K_p eta~ + nu~^T K_v nu~).
-"""
-
+# daac_step's arguments that stay fixed between gain changes, by name and in its order.
+DAACTerms = namedtuple("DAACTerms", "h_s K_p K_v M_lower Gamma gamma_scalars scalar_gamma "
+                                    "masks")
 
 def reference_acceleration(v_ref, v_ref_next, h_s):
     """d_n = (v_ref,n+1 - v_ref,n)/h (6,), eq. (51) with its sign corrected (D10)."""
@@ -53,7 +49,7 @@ def speed_gradient(x, d, nu_err):
     15, 6)) and nu~_n d_n^T for U_16."""
     G = np.empty((N_BLOCKS + 1, 6, 6))
     G[:N_BLOCKS] = phi_gradient(nu_err, x)
-    G[M_BLOCK] = np.outer(nu_err, d)
+    G[M_BLOCK] = outer(nu_err, d)
     return G
 
 
@@ -67,28 +63,34 @@ def daac_cost_change(K_p, K_v, h_s, eta_err, nu_err):
     return -h_s * (quadratic_form(eta_err, K_p, eta_err) + quadratic_form(nu_err, K_v, nu_err))
 
 
-def daac_step(eta_m, nu_m, eta_r, eta_r_dot, eta_r_next, eta_r_dot_next, U, h_s, K_p, K_v,
-              M_lower, Gamma, gamma_scalars, scalar_gamma, masks):
-    """One DAAC sample (DAACStep): tau_n (48) from U_n, then the update (52).
+def daac_step(sample, U, h_s, K_p, K_v, M_lower, Gamma, gamma_scalars, scalar_gamma, masks,
+              tau, eta_err, nu_err, U_next, U_norms):
+    """One DAAC sample: tau_n (48) from U_n, then the update (52).
 
-    eta_m, nu_m : measurement; eta_r, eta_r_dot, eta_r_next, eta_r_dot_next : references at
-    t_n and t_(n+1); U : (16, 6, 6). Gamma, gamma_scalars, scalar_gamma, masks : as
-    adaptation.updated_estimates.
+    sample : (6, 6), rows as tracking.SAMPLE_ROWS (tracking.stack_sample); U : (16, 6, 6).
+    h_s ... masks : DAACTerms; Gamma, gamma_scalars, scalar_gamma, masks : as
+    adaptation.write_updated_estimates.
+
+    Writes tau_n, eta~_n and nu~_n into tau, eta_err, nu_err (6,), U_(n+1) before the robust
+    modifications into U_next (16, 6, 6) and its masked norms into U_norms (16,). Returns
+    (status, theta, Q, delta_Q): status and theta as tracking.sample_errors gives them
+    (nothing is written unless status is ERRORS_OK), Q and delta_Q of daac_cost and
+    daac_cost_change.
     """
-    status, theta, err = sample_errors(eta_m, nu_m, eta_r, eta_r_dot, eta_r_next,
-                                       eta_r_dot_next, K_p, h_s)
+    status, theta, err = sample_errors(sample, K_p, h_s)
     if status != ERRORS_OK:
-        return DAACStep(status, theta, err.nu_err, err.eta_err, err.nu_err, U,
-                        np.full(U.shape[0], np.nan), np.nan, np.nan)
+        return status, theta, np.nan, np.nan
     x = np.empty((N_BLOCKS, 6))
-    write_regressor_vectors(eta_m, nu_m, x)
+    write_regressor_vectors(sample[ETA_M], sample[NU_M], x)
     d = reference_acceleration(err.v_ref, err.v_ref_next, h_s)
-    tau = daac_tau(U, x, d, K_v, err.J_n, err.eta_err, err.nu_err)
-    U_next = updated_estimates(U, speed_gradient(x, d, err.nu_err), Gamma, gamma_scalars,
-                               scalar_gamma, h_s, masks)  # eq. (52)
-    return DAACStep(status, theta, tau, err.eta_err, err.nu_err, U_next,
-                    masked_norms(U_next, masks), daac_cost(M_lower, err.eta_err, err.nu_err),
-                    daac_cost_change(K_p, K_v, h_s, err.eta_err, err.nu_err))
+    tau[:] = daac_tau(U, x, d, K_v, err.J_n, err.eta_err, err.nu_err)
+    write_updated_estimates(U, speed_gradient(x, d, err.nu_err), Gamma, gamma_scalars,
+                            scalar_gamma, h_s, masks, U_next)  # eq. (52)
+    U_norms[:] = masked_norms(U_next, masks)
+    eta_err[:] = err.eta_err
+    nu_err[:] = err.nu_err
+    return (status, theta, daac_cost(M_lower, err.eta_err, err.nu_err),
+            daac_cost_change(K_p, K_v, h_s, err.eta_err, err.nu_err))
 
 
 reference_acceleration = kernel(reference_acceleration)
@@ -110,6 +112,11 @@ class DAAC(AdaptiveLaw):
         super().__init__(gains, U0, robust)
         warm_up()
 
+    def set_gains(self, gains: AdaptiveGains) -> None:
+        super().set_gains(gains)
+        self._terms = DAACTerms(self._h_s, self._K_p, self._K_v, self._M_lower, self._Gamma,
+                                self._gamma_scalars, self._scalar_gamma, self._masks)
+
     def initial_estimates(self) -> np.ndarray:
         """U_i(0) = 0 and U_16(0) = M_lower (docs/equations.md, section 6)."""
         U = np.zeros((self.n_blocks, 6, 6))
@@ -122,17 +129,17 @@ class DAAC(AdaptiveLaw):
         return speed_gradient(*(np.array(v, dtype=np.float64) for v in (x, d, nu_err)))
 
     def step(self, t_s, eta_m, nu_m, ref_n, ref_n1):
-        eta_m, nu_m, eta_r, eta_r_dot, eta_r_next, eta_r_dot_next = self._sample(
-            eta_m, nu_m, ref_n, ref_n1)
-        out = daac_step(eta_m, nu_m, eta_r, eta_r_dot, eta_r_next, eta_r_dot_next, self._U,
-                        self._h_s, self._K_p, self._K_v, self._M_lower, self._Gamma,
-                        self._gamma_scalars, self._scalar_gamma, self._masks)
-        if out.status != ERRORS_OK:
-            raise gimbal_lock_error(out.theta)
-        self._U, U_norms = self._robust_update(out.U_next, out.nu_err, out.U_norms)
-        self.last = StepDiagnostics(t_s, out.eta_err, out.nu_err, out.tau, float(out.Q),
-                                    float(out.delta_Q), "none", U_norms, True)
-        return out.tau
+        sample = stack_sample(eta_m, nu_m, ref_n, ref_n1)
+        tau, eta_err, nu_err = np.empty(6), np.empty(6), np.empty(6)
+        U_next, U_norms = np.empty((DAAC_BLOCKS, 6, 6)), np.empty(DAAC_BLOCKS)
+        status, theta, Q, delta_Q = daac_step(sample, self._U, *self._terms, tau, eta_err,
+                                              nu_err, U_next, U_norms)
+        if status != ERRORS_OK:
+            raise gimbal_lock_error(theta)
+        self._U, U_norms = self._robust_update(U_next, nu_err, U_norms)
+        self.last = StepDiagnostics(t_s, eta_err, nu_err, tau, float(Q), float(delta_Q),
+                                    "none", U_norms, True)
+        return tau
 
 
 @functools.cache
@@ -142,6 +149,7 @@ def warm_up() -> None:
     controller's first sample. Once per process; nothing to do without numba."""
     if not ENABLED:
         return
-    z6, z66, zU = np.zeros(6), np.zeros((6, 6)), np.zeros((DAAC_BLOCKS, 6, 6))
-    daac_step(z6, z6, z6, z6, z6, z6, zU, 0.05, z66, z66, np.eye(6), zU,
-              np.zeros(DAAC_BLOCKS), True, zU)
+    z66, zU = np.zeros((6, 6)), np.zeros((DAAC_BLOCKS, 6, 6))
+    daac_step(z66, zU, 0.05, z66, z66, np.eye(6), zU,
+              np.zeros(DAAC_BLOCKS), True, zU, np.empty(6), np.empty(6), np.empty(6),
+              np.empty((DAAC_BLOCKS, 6, 6)), np.empty(DAAC_BLOCKS))

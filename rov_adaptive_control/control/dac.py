@@ -20,10 +20,11 @@ import numpy as np
 
 from rov_adaptive_control.compilation import ENABLED, kernel
 from rov_adaptive_control.control.adaptation import (AdaptiveLaw, StepDiagnostics,
-                                                     masked_norms, updated_estimates)
+                                                     masked_norms, write_updated_estimates)
 from rov_adaptive_control.control.gains import DAC_BLOCKS, AdaptiveGains
-from rov_adaptive_control.control.products import dot, matvec, quadratic_form
-from rov_adaptive_control.control.tracking import ERRORS_OK, sample_errors
+from rov_adaptive_control.products import dot, matvec, quadratic_form
+from rov_adaptive_control.control.tracking import (ERRORS_OK, ETA_M, NU_M, sample_errors,
+                                                   stack_sample)
 from rov_adaptive_control.model.kinematics import gimbal_lock_error
 from rov_adaptive_control.model.regressor import (N_BLOCKS, phi, phi_gradient,
                                                   write_regressor_vectors)
@@ -34,14 +35,9 @@ ZERO_CONTRACTION_NORM = 1e-12
 ROOT, REAL_PART, VERTEX = 0, 1, 2
 BRANCHES = ("root", "real_part", "vertex")
 
-DACStep = namedtuple("DACStep", "status theta branch tau eta_err nu_err U_next U_norms Q "
-                                "delta_Q")
-DACStep.__doc__ = """What dac_step returns. status, theta : tracking.sample_errors' (the rest
-is NaN and unread unless status is ERRORS_OK). branch : ROOT, REAL_PART or VERTEX. tau : tau_n
-(6,); eta_err, nu_err : (6,); U_next : U_(n+1) (15, 6, 6) before the robust modifications (U
-itself when not adapted); U_norms : its masked norms (15,); Q : eq. (17); delta_Q : eq. (25).
-"""
-
+# dac_step's arguments that stay fixed between gain changes, by name and in its order.
+DACTerms = namedtuple("DACTerms", "h_s K_p K_v M_lower M_lower_inv A_v eta_decay nu_decay "
+                                  "vertex_rule Gamma gamma_scalars scalar_gamma masks")
 
 def tau1(K_v, M_lower, h_s, nu_err, v_ref, v_ref_next, r_hat):
     """tau1_n = -K_v nu~_n - (M_lower/h)(v_ref,n - v_ref,n+1) - r_hat_n, eq. (23) as
@@ -108,23 +104,28 @@ def cost(eta_err, nu_err):
     return dot(eta_err, eta_err) + dot(nu_err, nu_err)
 
 
-def dac_step(eta_m, nu_m, eta_r, eta_r_dot, eta_r_next, eta_r_dot_next, U, adapt, nu_prev,
-             tau_prev, h_s, K_p, K_v, M_lower, M_lower_inv, A_v, eta_decay, nu_decay,
-             vertex_rule, Gamma, gamma_scalars, scalar_gamma, masks):
-    """One DAC sample (DACStep): tau_n (22) from U_n, then the raw update (33)-(34).
+def dac_step(sample, U, adapt, nu_prev, tau_prev, h_s, K_p, K_v, M_lower, M_lower_inv, A_v,
+             eta_decay, nu_decay, vertex_rule, Gamma, gamma_scalars, scalar_gamma, masks, tau,
+             eta_err, nu_err, U_next, U_norms):
+    """One DAC sample: tau_n (22) from U_n, then the raw update (33)-(34).
 
-    eta_m, nu_m : measurement; eta_r, eta_r_dot, eta_r_next, eta_r_dot_next : references at
-    t_n and t_(n+1). adapt : whether nu_prev = nu_m,n-1 and tau_prev = tau_(n-1) exist (no
-    update otherwise, as at n = 0). A_v : I - h M_lower^-1 K_v after the round-off rule;
-    eta_decay, nu_decay : A_p^T A_p - I and A_v^T A_v - I. Gamma, gamma_scalars,
-    scalar_gamma, masks : as adaptation.updated_estimates. Order within the sample as
+    sample : (6, 6), rows as tracking.SAMPLE_ROWS (tracking.stack_sample). adapt : whether
+    nu_prev = nu_m,n-1 and tau_prev = tau_(n-1) exist (no update otherwise, as at n = 0).
+    h_s ... masks : DACTerms; A_v : I - h M_lower^-1 K_v after the round-off rule;
+    eta_decay, nu_decay : A_p^T A_p - I and A_v^T A_v - I; Gamma, gamma_scalars,
+    scalar_gamma, masks : as adaptation.write_updated_estimates. Order within the sample as
     docs/equations.md, section 5: errors and regressor at n, tau_n from U_n, U_(n+1).
+
+    Writes tau_n, eta~_n and nu~_n into tau, eta_err, nu_err (6,), U_(n+1) before the robust
+    modifications (U_n when not adapt) into U_next (15, 6, 6) and its masked norms into
+    U_norms (15,). Returns (status, theta, branch, Q, delta_Q): status and theta as
+    tracking.sample_errors gives them (nothing is written unless status is ERRORS_OK),
+    branch ROOT, REAL_PART or VERTEX, Q of eq. (17), delta_Q of eq. (25).
     """
-    status, theta, err = sample_errors(eta_m, nu_m, eta_r, eta_r_dot, eta_r_next,
-                                       eta_r_dot_next, K_p, h_s)
+    status, theta, err = sample_errors(sample, K_p, h_s)
     if status != ERRORS_OK:
-        return DACStep(status, theta, VERTEX, err.nu_err, err.eta_err, err.nu_err, U,
-                       np.full(U.shape[0], np.nan), np.nan, np.nan)
+        return status, theta, VERTEX, np.nan, np.nan
+    eta_m, nu_m = sample[ETA_M], sample[NU_M]
     x = np.empty((N_BLOCKS, 6))
     write_regressor_vectors(eta_m, nu_m, x)
     r_hat = -phi(U, x)  # eq. (24)
@@ -132,18 +133,20 @@ def dac_step(eta_m, nu_m, eta_r, eta_r_dot, eta_r_next, eta_r_dot_next, U, adapt
     b_bar, c_bar = quadratic_coefficients(A_v, K_p, h_s, err.eta_err, err.nu_err, err.a)
     tau2_bar_n, branch = tau2_bar(b_bar, c_bar, h_s, vertex_rule)
     tau2 = matvec(M_lower, tau2_bar_n)  # eq. (31)
-    tau = tau1_n + tau2  # eq. (22)
+    tau[:] = tau1_n + tau2  # eq. (22)
     if adapt:
         e = prediction_error(A_v, M_lower_inv, h_s, err.nu_err, tau2,
                              p_bar(M_lower, h_s, nu_m, nu_prev, tau_prev), r_hat)
-        U_next = updated_estimates(U, error_gradient(M_lower_inv, h_s, e, x), Gamma,
-                                   gamma_scalars, scalar_gamma, 1.0, masks)  # eq. (33)
+        write_updated_estimates(U, error_gradient(M_lower_inv, h_s, e, x), Gamma,
+                                gamma_scalars, scalar_gamma, 1.0, masks, U_next)  # eq. (33)
     else:
-        U_next = U
-    delta_Q = predicted_cost_change(h_s, tau2_bar_n, b_bar, c_bar, err.eta_err, err.nu_err,
-                                    eta_decay, nu_decay)
-    return DACStep(status, theta, branch, tau, err.eta_err, err.nu_err, U_next,
-                   masked_norms(U_next, masks), cost(err.eta_err, err.nu_err), delta_Q)
+        U_next[:] = U
+    U_norms[:] = masked_norms(U_next, masks)
+    eta_err[:] = err.eta_err
+    nu_err[:] = err.nu_err
+    return (status, theta, branch, cost(err.eta_err, err.nu_err),
+            predicted_cost_change(h_s, tau2_bar_n, b_bar, c_bar, err.eta_err, err.nu_err,
+                                  eta_decay, nu_decay))
 
 
 tau1 = kernel(tau1)
@@ -178,15 +181,16 @@ class DAC(AdaptiveLaw):
             A_v = np.zeros((6, 6))  # the round-off rule, D6
         A_p = np.eye(6) - gains.h_s * gains.K_p
         self._A_v = A_v
-        self._eta_decay = A_p.T @ A_p - np.eye(6)
-        self._nu_decay = A_v.T @ A_v - np.eye(6)
-        self._vertex_rule = gains.tau2_rule == "vertex"
+        self._terms = DACTerms(
+            self._h_s, self._K_p, self._K_v, self._M_lower, self._M_lower_inv, A_v,
+            A_p.T @ A_p - np.eye(6), A_v.T @ A_v - np.eye(6), gains.tau2_rule == "vertex",
+            self._Gamma, self._gamma_scalars, self._scalar_gamma, self._masks)
 
     def tau2_bar(self, b_bar, c_bar: float) -> tuple:
         """(tau2_bar (6,), branch name): eq. (32) with the minimum-norm root, else eq. (46)
         (the kernel tau2_bar at the current gains)."""
         value, branch = tau2_bar(np.array(b_bar, dtype=np.float64), float(c_bar), self._h_s,
-                                 self._vertex_rule)
+                                 self._terms.vertex_rule)
         return value, BRANCHES[branch]
 
     def prediction_error(self, U, x, nu_err, tau2, p_bar_n, r_hat=None) -> np.ndarray:
@@ -202,24 +206,22 @@ class DAC(AdaptiveLaw):
                                   for v in (nu_err, tau2, p_bar_n, r_hat)))
 
     def step(self, t_s, eta_m, nu_m, ref_n, ref_n1):
-        eta_m, nu_m, eta_r, eta_r_dot, eta_r_next, eta_r_dot_next = self._sample(
-            eta_m, nu_m, ref_n, ref_n1)
+        sample = stack_sample(eta_m, nu_m, ref_n, ref_n1)
+        nu_m = sample[NU_M]
         adapt = self._history is not None  # no nu_m,-1 and tau_-1 at n = 0
         nu_prev, tau_prev = self._history if adapt else (nu_m, nu_m)  # unread then
-        out = dac_step(eta_m, nu_m, eta_r, eta_r_dot, eta_r_next, eta_r_dot_next, self._U,
-                       adapt, nu_prev, tau_prev, self._h_s, self._K_p, self._K_v,
-                       self._M_lower, self._M_lower_inv, self._A_v, self._eta_decay,
-                       self._nu_decay, self._vertex_rule, self._Gamma, self._gamma_scalars,
-                       self._scalar_gamma, self._masks)
-        if out.status != ERRORS_OK:
-            raise gimbal_lock_error(out.theta)
-        U_next, U_norms = (self._robust_update(out.U_next, out.nu_err, out.U_norms) if adapt
-                           else (out.U_next, out.U_norms))
-        self._U = U_next
-        tau = out.tau
+        tau, eta_err, nu_err = np.empty(6), np.empty(6), np.empty(6)
+        U_next, U_norms = np.empty((DAC_BLOCKS, 6, 6)), np.empty(DAC_BLOCKS)
+        status, theta, branch, Q, delta_Q = dac_step(
+            sample, self._U, adapt, nu_prev, tau_prev, *self._terms, tau, eta_err, nu_err,
+            U_next, U_norms)
+        if status != ERRORS_OK:
+            raise gimbal_lock_error(theta)
+        if adapt:
+            self._U, U_norms = self._robust_update(U_next, nu_err, U_norms)
         self._history = (nu_m, tau.copy())
-        self.last = StepDiagnostics(t_s, out.eta_err, out.nu_err, tau, float(out.Q),
-                                    float(out.delta_Q), BRANCHES[out.branch], U_norms, adapt)
+        self.last = StepDiagnostics(t_s, eta_err, nu_err, tau, float(Q), float(delta_Q),
+                                    BRANCHES[branch], U_norms, adapt)
         return tau
 
 
@@ -231,5 +233,6 @@ def warm_up() -> None:
     if not ENABLED:
         return
     z6, z66, zU = np.zeros(6), np.zeros((6, 6)), np.zeros((N_BLOCKS, 6, 6))
-    dac_step(z6, z6, z6, z6, z6, z6, zU, True, z6, z6, 0.05, z66, z66, np.eye(6), np.eye(6),
-             z66, z66, z66, False, zU, np.zeros(N_BLOCKS), True, zU)
+    dac_step(z66, zU, True, z6, z6, 0.05, z66, z66, np.eye(6), np.eye(6),
+             z66, z66, z66, False, zU, np.zeros(N_BLOCKS), True, zU, np.empty(6),
+             np.empty(6), np.empty(6), np.empty((N_BLOCKS, 6, 6)), np.empty(N_BLOCKS))

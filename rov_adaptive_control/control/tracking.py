@@ -11,9 +11,14 @@ from collections import namedtuple
 import numpy as np
 
 from rov_adaptive_control.compilation import kernel
-from rov_adaptive_control.control.products import matvec
+from rov_adaptive_control.products import matvec
 from rov_adaptive_control.model.kinematics import gimbal_lock_error, jacobians
 
+# A sample (6, 6), the one input array of the laws' kernels: these rows, the measurement at
+# t_n and the references at t_n and t_(n+1). stack_sample builds it.
+SAMPLE_ROWS = ("eta_m", "nu_m", "ref_n.eta_r", "ref_n.eta_r_dot", "ref_n1.eta_r",
+               "ref_n1.eta_r_dot")
+ETA_M, NU_M, ETA_R, ETA_R_DOT, ETA_R_NEXT, ETA_R_DOT_NEXT = range(6)
 # sample_errors' status: the errors exist, or J was refused at the measured pose eta_m,n or at
 # the Euler-predicted pose eta_(n+1) (its theta is returned with the status).
 ERRORS_OK = 0
@@ -50,15 +55,17 @@ def pose_error(eta, eta_r):
     return err
 
 
-def sample_errors(eta_m, nu_m, eta_r, eta_r_dot, eta_r_next, eta_r_dot_next, K_p, h_s):
+def sample_errors(sample, K_p, h_s):
     """(status, theta, TrackingErrors) of one sample, eqs. (10), (16), (19)-(20). A kernel.
 
-    eta_m, nu_m : (6,) measured pose (NED, m and rad) and body velocity (FRD, m/s and
-    rad/s); eta_r, eta_r_dot : (6,) reference at t_n; eta_r_next, eta_r_dot_next : at
-    t_(n+1); K_p : (6, 6) 1/s; h_s : s. All float64 arrays. status is ERRORS_OK, or
-    LOCKED_AT_MEASUREMENT / LOCKED_AT_PREDICTION with that pose's theta (rad); the errors
-    are then NaN, unread.
+    sample : (6, 6) float64, rows as SAMPLE_ROWS: eta_m (NED, m and rad) and nu_m (FRD, m/s
+    and rad/s) measured at t_n, eta_r and eta_r_dot at t_n and at t_(n+1). K_p : (6, 6) 1/s;
+    h_s : s. status is ERRORS_OK, or LOCKED_AT_MEASUREMENT / LOCKED_AT_PREDICTION with that
+    pose's theta (rad); the errors are then NaN, unread.
     """
+    eta_m, nu_m = sample[ETA_M], sample[NU_M]
+    eta_r, eta_r_dot = sample[ETA_R], sample[ETA_R_DOT]
+    eta_r_next, eta_r_dot_next = sample[ETA_R_NEXT], sample[ETA_R_DOT_NEXT]
     J_n, J_n_inv = np.empty((6, 6)), np.empty((6, 6))
     if not jacobians(eta_m, J_n, J_n_inv):
         return LOCKED_AT_MEASUREMENT, float(eta_m[4]), _unread_errors()
@@ -97,6 +104,25 @@ def as_vector(value, name: str) -> np.ndarray:
     return vector
 
 
+def stack_sample(eta_m, nu_m, ref_n, ref_n1) -> np.ndarray:
+    """The sample (6, 6) of the kernels, rows SAMPLE_ROWS, as a new float64 array.
+
+    eta_m, nu_m : (6,) measured pose (NED) and body velocity (FRD); ref_n, ref_n1 :
+    references at t_n and t_(n+1) with eta_r and eta_r_dot (6,) each. ValueError naming the
+    first one that is not a 6-vector.
+    """
+    rows = (eta_m, nu_m, ref_n.eta_r, ref_n.eta_r_dot, ref_n1.eta_r, ref_n1.eta_r_dot)
+    try:
+        sample = np.array(rows, dtype=np.float64)
+    except ValueError:  # rows of different shapes
+        sample = None
+    if sample is None or sample.shape != (6, 6):
+        for name, row in zip(SAMPLE_ROWS, rows):
+            as_vector(row, name)
+        raise ValueError(f"a sample is six 6-vectors, got shape {sample.shape}")
+    return sample
+
+
 def tracking_errors(eta_m, nu_m, ref_n, ref_n1, K_p: np.ndarray, h_s: float) -> TrackingErrors:
     """Errors at t_n and predicted at t_(n+1) (sample_errors, checked).
 
@@ -105,12 +131,8 @@ def tracking_errors(eta_m, nu_m, ref_n, ref_n1, K_p: np.ndarray, h_s: float) -> 
     K_p : (6, 6) 1/s; h_s : s. Raises GimbalLockError near theta = +-pi/2 at the measured or
     at the predicted pose, ValueError for an input that is not a 6-vector.
     """
-    status, theta, errors = sample_errors(
-        as_vector(eta_m, "eta_m"), as_vector(nu_m, "nu_m"),
-        as_vector(ref_n.eta_r, "ref_n.eta_r"), as_vector(ref_n.eta_r_dot, "ref_n.eta_r_dot"),
-        as_vector(ref_n1.eta_r, "ref_n1.eta_r"),
-        as_vector(ref_n1.eta_r_dot, "ref_n1.eta_r_dot"),
-        np.array(K_p, dtype=np.float64), float(h_s))
+    status, theta, errors = sample_errors(stack_sample(eta_m, nu_m, ref_n, ref_n1),
+                                          np.array(K_p, dtype=np.float64), float(h_s))
     if status != ERRORS_OK:
         raise gimbal_lock_error(theta)
     return errors

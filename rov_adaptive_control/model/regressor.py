@@ -14,6 +14,7 @@ import numpy as np
 
 from rov_adaptive_control.compilation import kernel
 from rov_adaptive_control.model.kinematics import skew, trig
+from rov_adaptive_control.products import masked_block_matvec_sum, masked_block_outer, outer
 
 N_BLOCKS = 15
 CORIOLIS_BLOCKS = slice(0, 6)
@@ -80,9 +81,9 @@ def write_regressor_vectors(eta, nu, x) -> None:
     """
     # Row ranges as CORIOLIS_BLOCKS, LINEAR_DAMPING_BLOCK, QUADRATIC_DAMPING_BLOCKS and
     # RESTORING_BLOCKS (literal here: numba takes no slice objects from globals).
-    x[0:6] = nu.reshape(6, 1) * nu
+    x[0:6] = outer(nu, nu)
     x[6] = nu
-    x[7:13] = np.abs(nu).reshape(6, 1) * nu
+    x[7:13] = outer(np.abs(nu), nu)
     write_gravity_regressors(eta, x[13:15])
 
 
@@ -96,17 +97,15 @@ def regressor_vectors(eta: np.ndarray, nu: np.ndarray) -> np.ndarray:
 def phi(U, x):
     """phi(U; eta, nu) (6,), N and N m, eq. (24): sum_k (U_k o MASKS_k) x_k over the 15
     regressor blocks. U : (>= 15, 6, 6) (a 16th block, DAAC's U_16, is not read); x : (>= 15,
-    6) from write_regressor_vectors. A kernel; entry i sums its 90 terms in the order k, j
-    (a running sum), compiled or not.
+    6) from write_regressor_vectors. A kernel.
     """
-    terms = ((U[:N_BLOCKS] * MASKS).transpose(1, 0, 2) * x[:N_BLOCKS]).reshape(6, 6 * N_BLOCKS)
-    return np.cumsum(terms, axis=1)[:, -1].copy()
+    return masked_block_matvec_sum(U, MASKS, x)
 
 
 def phi_gradient(w, x):
     """d(w^T phi(U))/dU (15, 6, 6) = MASKS_k o (w x_k^T) for each block k; w (6,), x (>= 15,
     6). A kernel."""
-    return MASKS * (w.reshape(1, 6, 1) * x[:N_BLOCKS].reshape(N_BLOCKS, 1, 6))
+    return masked_block_outer(MASKS, w, x)
 
 
 write_gravity_regressors = kernel(write_gravity_regressors)

@@ -10,8 +10,8 @@ import textwrap
 import numpy as np
 import pytest
 
-from rov_adaptive_control import compilation
-from rov_adaptive_control.control import adaptation, dac, daac, products, tracking
+from rov_adaptive_control import compilation, products
+from rov_adaptive_control.control import adaptation, dac, daac, tracking
 from rov_adaptive_control.control.config import ControllerConfig
 from rov_adaptive_control.control.gains import DAAC_BLOCKS, DAC_BLOCKS
 from rov_adaptive_control.control.robust import RobustAdaptation
@@ -45,10 +45,15 @@ def pose(theta=0.3):
     return eta
 
 
-def errors_args():
+def sample():
+    """A sample (6, 6) of tracking.SAMPLE_ROWS."""
     eta_m = pose()
-    return (eta_m, vec(), eta_m + vec(0.2) * [1, 1, 1, 0.1, 0.1, 5.0], vec(),
-            eta_m + vec(0.2), vec(), np.diag(RNG.uniform(2, 30, 6)), H)
+    return np.array([eta_m, vec(), eta_m + vec(0.2) * [1, 1, 1, 0.1, 0.1, 5.0], vec(),
+                     eta_m + vec(0.2), vec()])
+
+
+def errors_args():
+    return sample(), np.diag(RNG.uniform(2, 30, 6)), H
 
 
 def gamma_args(n, scalar):
@@ -58,63 +63,68 @@ def gamma_args(n, scalar):
     return Gamma, alphas, scalar
 
 
+def outputs(n_blocks):
+    """tau, eta_err, nu_err, U_next, U_norms of a step kernel, NaN until written."""
+    return (np.full(6, np.nan), np.full(6, np.nan), np.full(6, np.nan),
+            np.full((n_blocks, 6, 6), np.nan), np.full(n_blocks, np.nan))
+
+
 def dac_step_args(adapt, scalar, vertex):
     U = RNG.normal(size=(N_BLOCKS, 6, 6)) * 10
     M_inv = np.diag(1 / M_LOWER)
     K_v = np.diag(0.5 * M_LOWER / H)
     A_v = np.eye(6) - H * M_inv @ K_v
-    return (*errors_args()[:6], U, adapt, vec(), vec(100), H, np.diag(np.full(6, 10.0)), K_v,
+    return (sample(), U, adapt, vec(), vec(100), H, np.diag(np.full(6, 10.0)), K_v,
             np.diag(M_LOWER), M_inv, A_v, mat(), mat(), vertex, *gamma_args(N_BLOCKS, scalar),
-            adaptation.estimate_masks(DAC_BLOCKS))
+            adaptation.estimate_masks(DAC_BLOCKS), *outputs(DAC_BLOCKS))
 
 
 def daac_step_args(scalar):
     U = RNG.normal(size=(DAAC_BLOCKS, 6, 6)) * 10
-    return (*errors_args()[:6], U, H, np.diag(np.full(6, 10.0)), np.diag(10 * M_LOWER),
+    return (sample(), U, H, np.diag(np.full(6, 10.0)), np.diag(10 * M_LOWER),
             np.diag(M_LOWER), *gamma_args(DAAC_BLOCKS, scalar),
-            adaptation.estimate_masks(DAAC_BLOCKS))
+            adaptation.estimate_masks(DAAC_BLOCKS), *outputs(DAAC_BLOCKS))
 
 
+def update_args(n, scalar):
+    return (RNG.normal(size=(n, 6, 6)), RNG.normal(size=(n, 6, 6)), *gamma_args(n, scalar),
+            H if scalar else 1.0, adaptation.estimate_masks(n), np.full((n, 6, 6), np.nan))
+
+
+# (kernel, arguments, how many of the last arguments are outputs it writes)
 KERNEL_CASES = [
-    (products.matvec, lambda: (mat(), vec())),
-    (products.matvec_transposed, lambda: (mat(), vec())),
-    (products.dot, lambda: (vec(), vec())),
-    (products.quadratic_form, lambda: (vec(), mat(), vec())),
-    (tracking.wrap_angle_scalar, lambda: (float(RNG.uniform(-20, 20)),)),
-    (tracking.pose_error, lambda: (pose(), pose())),
-    (tracking.sample_errors, errors_args),
-    (regressor.phi, lambda: (RNG.normal(size=(16, 6, 6)), RNG.normal(size=(16, 6)))),
-    (regressor.phi_gradient, lambda: (vec(), RNG.normal(size=(15, 6)))),
-    (adaptation.updated_estimates, lambda: (RNG.normal(size=(16, 6, 6)),
-                                            RNG.normal(size=(16, 6, 6)),
-                                            *gamma_args(16, True), H,
-                                            adaptation.estimate_masks(16))),
-    (adaptation.updated_estimates, lambda: (RNG.normal(size=(15, 6, 6)),
-                                            RNG.normal(size=(15, 6, 6)),
-                                            *gamma_args(15, False), 1.0,
-                                            adaptation.estimate_masks(15))),
+    (products.quadratic_form, lambda: (vec(), mat(), vec()), 0),
+    (tracking.wrap_angle_scalar, lambda: (float(RNG.uniform(-20, 20)),), 0),
+    (tracking.pose_error, lambda: (pose(), pose()), 0),
+    (tracking.sample_errors, errors_args, 0),
+    (regressor.write_regressor_vectors, lambda: (pose(), vec(), np.full((15, 6), np.nan)), 1),
+    (regressor.phi, lambda: (RNG.normal(size=(16, 6, 6)), RNG.normal(size=(16, 6))), 0),
+    (regressor.phi_gradient, lambda: (vec(), RNG.normal(size=(15, 6))), 0),
+    (adaptation.write_updated_estimates, lambda: update_args(16, True), 1),
+    (adaptation.write_updated_estimates, lambda: update_args(15, False), 1),
     (adaptation.masked_norms, lambda: (RNG.normal(size=(16, 6, 6)),
-                                       adaptation.estimate_masks(16))),
-    (dac.tau1, lambda: (mat(), mat(), H, vec(), vec(), vec(), vec())),
-    (dac.quadratic_coefficients, lambda: (mat(), mat(), H, vec(), vec(), vec())),
-    (dac.tau2_bar, lambda: (vec(), float(RNG.normal()) * 100, H, False)),
-    (dac.tau2_bar, lambda: (vec(), -1.0, H, True)),
-    (dac.p_bar, lambda: (mat(), H, vec(), vec(), vec())),
-    (dac.prediction_error, lambda: (mat(), mat(), H, vec(), vec(), vec(), vec())),
-    (dac.error_gradient, lambda: (mat(), H, vec(), RNG.normal(size=(15, 6)))),
-    (dac.predicted_cost_change, lambda: (H, vec(), vec(), 0.3, vec(), vec(), mat(), mat())),
-    (dac.cost, lambda: (vec(), vec())),
-    (dac.dac_step, lambda: dac_step_args(True, True, False)),
-    (dac.dac_step, lambda: dac_step_args(True, False, False)),
-    (dac.dac_step, lambda: dac_step_args(False, True, True)),
-    (daac.reference_acceleration, lambda: (vec(), vec(), H)),
+                                       adaptation.estimate_masks(16)), 0),
+    (dac.tau1, lambda: (mat(), mat(), H, vec(), vec(), vec(), vec()), 0),
+    (dac.quadratic_coefficients, lambda: (mat(), mat(), H, vec(), vec(), vec()), 0),
+    (dac.tau2_bar, lambda: (vec(), float(RNG.normal()) * 100, H, False), 0),
+    (dac.tau2_bar, lambda: (vec(), -1.0, H, True), 0),
+    (dac.p_bar, lambda: (mat(), H, vec(), vec(), vec()), 0),
+    (dac.prediction_error, lambda: (mat(), mat(), H, vec(), vec(), vec(), vec()), 0),
+    (dac.error_gradient, lambda: (mat(), H, vec(), RNG.normal(size=(15, 6))), 0),
+    (dac.predicted_cost_change, lambda: (H, vec(), vec(), 0.3, vec(), vec(), mat(), mat()),
+     0),
+    (dac.cost, lambda: (vec(), vec()), 0),
+    (dac.dac_step, lambda: dac_step_args(True, True, False), 5),
+    (dac.dac_step, lambda: dac_step_args(True, False, False), 5),
+    (dac.dac_step, lambda: dac_step_args(False, True, True), 5),
+    (daac.reference_acceleration, lambda: (vec(), vec(), H), 0),
     (daac.daac_tau, lambda: (RNG.normal(size=(16, 6, 6)), RNG.normal(size=(15, 6)), vec(),
-                             mat(), mat(), vec(), vec())),
-    (daac.speed_gradient, lambda: (RNG.normal(size=(15, 6)), vec(), vec())),
-    (daac.daac_cost, lambda: (mat(), vec(), vec())),
-    (daac.daac_cost_change, lambda: (mat(), mat(), H, vec(), vec())),
-    (daac.daac_step, lambda: daac_step_args(True)),
-    (daac.daac_step, lambda: daac_step_args(False)),
+                             mat(), mat(), vec(), vec()), 0),
+    (daac.speed_gradient, lambda: (RNG.normal(size=(15, 6)), vec(), vec()), 0),
+    (daac.daac_cost, lambda: (mat(), vec(), vec()), 0),
+    (daac.daac_cost_change, lambda: (mat(), mat(), H, vec(), vec()), 0),
+    (daac.daac_step, lambda: daac_step_args(True), 5),
+    (daac.daac_step, lambda: daac_step_args(False), 5),
 ]
 
 
@@ -125,30 +135,75 @@ def leaves(value):
     return [value]
 
 
-@needs_numba
-@pytest.mark.parametrize("function, make_args", KERNEL_CASES,
-                         ids=[f"{f.__module__.split('.')[-1]}.{f.__name__}"
-                              for f, _ in KERNEL_CASES])
-def test_compiled_kernel_gives_the_bits_of_its_python_source(function, make_args):
-    """Sums in index order (control/products.py), libm for sin and cos: no reordering, so
-    the compiled and the Python run agree exactly, not only to rounding."""
+def assert_same_run(compiled, python, make_args, n_outputs):
+    """compiled and python, called on copies of the same arguments 20 times, return the
+    same bits and write the same bits into their outputs."""
     for _ in range(20):
         args = make_args()
-        compiled, python = leaves(function(*args)), leaves(function.py_func(*args))
-        assert len(compiled) == len(python)
-        for a, b in zip(compiled, python):
+        copies = [tuple(np.copy(a) if isinstance(a, np.ndarray) else a for a in args)
+                  for _ in range(2)]
+        results = [leaves(f(*c)) + list(c[len(c) - n_outputs:])
+                   for f, c in zip((compiled, python), copies)]
+        assert len(results[0]) == len(results[1])
+        for a, b in zip(*results):
             np.testing.assert_array_equal(np.asarray(a), np.asarray(b))
 
 
 @needs_numba
-def test_write_regressor_vectors_gives_the_bits_of_its_python_source():
-    for _ in range(20):
-        eta, nu = pose(), vec()
-        compiled, python = np.full((16, 6), 7.0), np.full((16, 6), 7.0)
-        regressor.write_regressor_vectors(eta, nu, compiled)
-        regressor.write_regressor_vectors.py_func(eta, nu, python)
-        np.testing.assert_array_equal(compiled, python)
-        assert np.all(compiled[15] == 7.0)  # rows past the 15 regressor blocks untouched
+@pytest.mark.parametrize("function, make_args, n_outputs", KERNEL_CASES,
+                         ids=[f"{f.__module__.split('.')[-1]}.{f.__name__}"
+                              for f, _, _ in KERNEL_CASES])
+def test_compiled_kernel_gives_the_bits_of_its_python_source(function, make_args, n_outputs):
+    """Sums in index order (rov_adaptive_control/products.py), libm for sin and cos: no
+    reordering, so the compiled and the Python run agree exactly, not only to rounding."""
+    assert_same_run(function, function.py_func, make_args, n_outputs)
+
+
+PRODUCT_CASES = [
+    (products.matvec, lambda: (mat(), vec()), 0),
+    (products.matvec_transposed, lambda: (mat(), vec()), 0),
+    (products.dot, lambda: (vec(), vec()), 0),
+    (products.outer, lambda: (vec(), vec()), 0),
+    (products.masked_block_matvec_sum, lambda: (RNG.normal(size=(16, 6, 6)), MASKS,
+                                                RNG.normal(size=(16, 6))), 0),
+    (products.masked_block_outer, lambda: (adaptation.estimate_masks(16), vec(),
+                                           RNG.normal(size=(16, 6))), 0),
+    (products.block_matmul, lambda: (RNG.normal(size=(16, 6, 6)),
+                                     RNG.normal(size=(16, 6, 6))), 0),
+    (products.block_scale, lambda: (RNG.normal(size=15), RNG.normal(size=(15, 6, 6))), 0),
+    (products.masked_axpy, lambda: (MASKS.copy(), RNG.normal(size=(15, 6, 6)),
+                                    float(RNG.normal()), RNG.normal(size=(15, 6, 6)),
+                                    np.full((15, 6, 6), np.nan)), 1),
+    (products.masked_block_norms, lambda: (RNG.normal(size=(16, 6, 6)),
+                                           adaptation.estimate_masks(16)), 0),
+]
+
+
+def compiled_call(function, n_args):
+    """A numba-compiled caller of function: the loop form of a product (numba's overload)."""
+    import numba
+    params = ", ".join(f"a{i}" for i in range(n_args))
+    namespace = {"function": function}
+    exec(f"def call({params}):\n    return function({params})\n", namespace)
+    return numba.njit(namespace["call"])
+
+
+@needs_numba
+@pytest.mark.parametrize("function, make_args, n_outputs", PRODUCT_CASES,
+                         ids=[f.__name__ for f, _, _ in PRODUCT_CASES])
+def test_loop_form_of_each_product_gives_the_bits_of_its_numpy_form(function, make_args,
+                                                                    n_outputs):
+    assert_same_run(compiled_call(function, len(make_args())), function, make_args, n_outputs)
+
+
+def test_step_terms_are_the_step_kernels_parameters_in_order():
+    """DAC.step and DAAC.step pass their DACTerms / DAACTerms by position: the fields must
+    be the kernels' parameter names, in order."""
+    import inspect
+    for terms, step in ((dac.DACTerms, dac.dac_step), (daac.DAACTerms, daac.daac_step)):
+        parameters = list(inspect.signature(getattr(step, "py_func", step)).parameters)
+        start = parameters.index(terms._fields[0])
+        assert tuple(parameters[start:start + len(terms._fields)]) == terms._fields
 
 
 def test_matrix_gamma_of_alpha_I_gives_the_scalar_path_exactly():
@@ -156,14 +211,15 @@ def test_matrix_gamma_of_alpha_I_gives_the_scalar_path_exactly():
         adaptation.estimate_masks(16)
     alphas = RNG.uniform(1, 300, 16)
     Gamma = alphas[:, None, None] * np.eye(6)
-    scalar = adaptation.updated_estimates(U, G, Gamma, alphas, True, H, masks)
-    matrix = adaptation.updated_estimates(U, G, Gamma, alphas, False, H, masks)
+    scalar, matrix, full_out = (np.empty((16, 6, 6)) for _ in range(3))
+    adaptation.write_updated_estimates(U, G, Gamma, alphas, True, H, masks, scalar)
+    adaptation.write_updated_estimates(U, G, Gamma, alphas, False, H, masks, matrix)
     np.testing.assert_array_equal(scalar, matrix)
     full = RNG.normal(size=(16, 6, 6))
     expected = (U - H * np.einsum("kim,kmj->kij", full, G)) * masks
-    np.testing.assert_allclose(
-        adaptation.updated_estimates(U, G, full, alphas, False, H, masks), expected,
-        rtol=1e-13, atol=1e-13 * np.abs(expected).max())
+    adaptation.write_updated_estimates(U, G, full, alphas, False, H, masks, full_out)
+    np.testing.assert_allclose(full_out, expected, rtol=1e-13,
+                               atol=1e-13 * np.abs(expected).max())
 
 
 CLOSED_LOOP = textwrap.dedent("""
