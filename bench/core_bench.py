@@ -28,7 +28,6 @@ from dataclasses import replace
 import numpy as np
 
 from rov_adaptive_control import compilation
-from rov_adaptive_control.control import daac, dac
 from rov_adaptive_control.experiments import montecarlo
 from rov_adaptive_control.experiments.runner import default_workers, run_all, shutdown_pool
 from rov_adaptive_control.sim.reference import make_path
@@ -253,8 +252,8 @@ def main() -> None:
     # compile), kept out of every figure below by these warm-ups. The laws' kernels first
     # (a law's construction would load them), then the plant's with a short run.
     start = time.perf_counter()
-    dac.warm_up()
-    daac.warm_up()
+    for design in ("DAC", "DAAC"):
+        ControllerConfig(design).build(0.05)  # a law's construction loads its step kernel
     report["compiled_law_kernel"] = {
         "enabled": compilation.ENABLED,
         "numba": compilation.numba.__version__ if compilation.ENABLED else None,

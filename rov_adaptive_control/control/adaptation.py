@@ -10,9 +10,11 @@ step. The robust modifications (control/robust.py) act on the result of the raw 
 from abc import ABC, abstractmethod
 from typing import NamedTuple
 
+from types import SimpleNamespace
+
 import numpy as np
 
-from rov_adaptive_control.compilation import kernel
+from rov_adaptive_control.compilation import ENABLED, kernel
 from rov_adaptive_control.control.gains import AdaptiveGains
 from rov_adaptive_control.control.robust import NO_ROBUST
 from rov_adaptive_control.control.tracking import as_vector
@@ -70,6 +72,11 @@ write_updated_estimates = kernel(write_updated_estimates)
 masked_norms = kernel(masked_norms)
 
 
+# The designs whose step kernel this process has loaded (AdaptiveLaw._warm_up).
+_WARMED_UP = set()
+_ZERO_REFERENCE = SimpleNamespace(eta_r=np.zeros(6), eta_r_dot=np.zeros(6))
+
+
 class AdaptiveLaw(ABC):
     """Common state of both designs: the gains, the estimates U (n_blocks, 6, 6), reset.
 
@@ -90,6 +97,18 @@ class AdaptiveLaw(ABC):
         if self._U0 is not None and self._U0.shape != (self.n_blocks, 6, 6):
             raise ValueError(f"U0 must have shape ({self.n_blocks}, 6, 6), got {self._U0.shape}")
         self.last = None
+        self.reset()
+        self._warm_up()
+
+    def _warm_up(self) -> None:
+        """One step on a zero sample, then reset: numba loads the step kernel from its cache
+        (or compiles it, the first time) at construction rather than at a controller's first
+        sample, with the argument types step passes. Once per design and process; nothing
+        to do without numba."""
+        if not ENABLED or type(self) in _WARMED_UP:
+            return
+        self.step(0.0, np.zeros(6), np.zeros(6), _ZERO_REFERENCE, _ZERO_REFERENCE)
+        _WARMED_UP.add(type(self))
         self.reset()
 
     @property

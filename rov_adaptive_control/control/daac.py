@@ -11,12 +11,11 @@ runs as Python otherwise. `DAAC` keeps the state between samples.
 Units and frames: eta in NED (m, rad), nu and tau in the body frame FRD (m/s, rad/s; N,
 N m); vectors (6,), matrices (6, 6), the estimates U (16, 6, 6) with U[15] = U_16; h_s in s.
 """
-import functools
 from collections import namedtuple
 
 import numpy as np
 
-from rov_adaptive_control.compilation import ENABLED, kernel
+from rov_adaptive_control.compilation import kernel
 from rov_adaptive_control.control.adaptation import (AdaptiveLaw, StepDiagnostics,
                                                      masked_norms, write_updated_estimates)
 from rov_adaptive_control.control.gains import DAAC_BLOCKS, AdaptiveGains
@@ -110,7 +109,6 @@ class DAAC(AdaptiveLaw):
 
     def __init__(self, gains: AdaptiveGains, U0=None, robust=None):
         super().__init__(gains, U0, robust)
-        warm_up()
 
     def set_gains(self, gains: AdaptiveGains) -> None:
         super().set_gains(gains)
@@ -141,15 +139,3 @@ class DAAC(AdaptiveLaw):
                                     "none", U_norms, True)
         return tau
 
-
-@functools.cache
-def warm_up() -> None:
-    """Run daac_step once on a zero sample with the argument types DAAC.step passes, so that
-    numba loads it from its cache (or compiles it, the first time) now rather than at a
-    controller's first sample. Once per process; nothing to do without numba."""
-    if not ENABLED:
-        return
-    z66, zU = np.zeros((6, 6)), np.zeros((DAAC_BLOCKS, 6, 6))
-    daac_step(z66, zU, 0.05, z66, z66, np.eye(6), zU,
-              np.zeros(DAAC_BLOCKS), True, zU, np.empty(6), np.empty(6), np.empty(6),
-              np.empty((DAAC_BLOCKS, 6, 6)), np.empty(DAAC_BLOCKS))

@@ -12,13 +12,12 @@ Python otherwise. `DAC` keeps the state between samples.
 Units and frames: eta in NED (m, rad), nu and tau in the body frame FRD (m/s, rad/s; N,
 N m); vectors (6,), matrices (6, 6), the estimates U (15, 6, 6); h_s in s.
 """
-import functools
 import math
 from collections import namedtuple
 
 import numpy as np
 
-from rov_adaptive_control.compilation import ENABLED, kernel
+from rov_adaptive_control.compilation import kernel
 from rov_adaptive_control.control.adaptation import (AdaptiveLaw, StepDiagnostics,
                                                      masked_norms, write_updated_estimates)
 from rov_adaptive_control.control.gains import DAC_BLOCKS, AdaptiveGains
@@ -170,7 +169,6 @@ class DAC(AdaptiveLaw):
                  robust=None):
         self.enforce_sampling_conditions = enforce_sampling_conditions
         super().__init__(gains, U0, robust)
-        warm_up()
 
     def set_gains(self, gains: AdaptiveGains) -> None:
         if self.enforce_sampling_conditions:
@@ -224,15 +222,3 @@ class DAC(AdaptiveLaw):
                                     BRANCHES[branch], U_norms, adapt)
         return tau
 
-
-@functools.cache
-def warm_up() -> None:
-    """Run dac_step once on a zero sample with the argument types DAC.step passes, so that
-    numba loads it from its cache (or compiles it, the first time) now rather than at a
-    controller's first sample. Once per process; nothing to do without numba."""
-    if not ENABLED:
-        return
-    z6, z66, zU = np.zeros(6), np.zeros((6, 6)), np.zeros((N_BLOCKS, 6, 6))
-    dac_step(z66, zU, True, z6, z6, 0.05, z66, z66, np.eye(6), np.eye(6),
-             z66, z66, z66, False, zU, np.zeros(N_BLOCKS), True, zU, np.empty(6),
-             np.empty(6), np.empty(6), np.empty((N_BLOCKS, 6, 6)), np.empty(N_BLOCKS))
