@@ -8,9 +8,8 @@ a law's state between samples; DAC (control/dac.py) and DAAC (control/daac.py) a
 step. The robust modifications (control/robust.py) act on the result of the raw update.
 """
 from abc import ABC, abstractmethod
-from typing import NamedTuple
-
 from types import SimpleNamespace
+from typing import NamedTuple
 
 import numpy as np
 

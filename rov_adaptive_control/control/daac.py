@@ -19,18 +19,19 @@ from rov_adaptive_control.compilation import kernel
 from rov_adaptive_control.control.adaptation import (AdaptiveLaw, StepDiagnostics,
                                                      masked_norms, write_updated_estimates)
 from rov_adaptive_control.control.gains import DAAC_BLOCKS, AdaptiveGains
-from rov_adaptive_control.products import (dot, matvec, matvec_transposed, outer,
-                                          quadratic_form)
 from rov_adaptive_control.control.tracking import (ERRORS_OK, ETA_M, NU_M, sample_errors,
                                                    stack_sample)
 from rov_adaptive_control.model.kinematics import gimbal_lock_error
 from rov_adaptive_control.model.regressor import (N_BLOCKS, phi, phi_gradient,
                                                   write_regressor_vectors)
+from rov_adaptive_control.products import (dot, matvec, matvec_transposed, outer,
+                                          quadratic_form)
 
 M_BLOCK = N_BLOCKS  # U[M_BLOCK] is U_16, the estimate of M
 # daac_step's arguments that stay fixed between gain changes, by name and in its order.
 DAACTerms = namedtuple("DAACTerms", "h_s K_p K_v M_lower Gamma gamma_scalars scalar_gamma "
                                     "masks")
+
 
 def reference_acceleration(v_ref, v_ref_next, h_s):
     """d_n = (v_ref,n+1 - v_ref,n)/h (6,), eq. (51) with its sign corrected (D10)."""

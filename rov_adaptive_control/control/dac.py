@@ -21,12 +21,12 @@ from rov_adaptive_control.compilation import kernel
 from rov_adaptive_control.control.adaptation import (AdaptiveLaw, StepDiagnostics,
                                                      masked_norms, write_updated_estimates)
 from rov_adaptive_control.control.gains import DAC_BLOCKS, AdaptiveGains
-from rov_adaptive_control.products import dot, matvec, quadratic_form
 from rov_adaptive_control.control.tracking import (ERRORS_OK, ETA_M, NU_M, sample_errors,
                                                    stack_sample)
 from rov_adaptive_control.model.kinematics import gimbal_lock_error
 from rov_adaptive_control.model.regressor import (N_BLOCKS, phi, phi_gradient,
                                                   write_regressor_vectors)
+from rov_adaptive_control.products import dot, matvec, quadratic_form
 
 # Below this norm I - h M_lower^-1 K_v is taken as exactly zero (docs/equations.md, D6).
 ZERO_CONTRACTION_NORM = 1e-12
@@ -37,6 +37,7 @@ BRANCHES = ("root", "real_part", "vertex")
 # dac_step's arguments that stay fixed between gain changes, by name and in its order.
 DACTerms = namedtuple("DACTerms", "h_s K_p K_v M_lower M_lower_inv A_v eta_decay nu_decay "
                                   "vertex_rule Gamma gamma_scalars scalar_gamma masks")
+
 
 def tau1(K_v, M_lower, h_s, nu_err, v_ref, v_ref_next, r_hat):
     """tau1_n = -K_v nu~_n - (M_lower/h)(v_ref,n - v_ref,n+1) - r_hat_n, eq. (23) as
