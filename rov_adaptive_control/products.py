@@ -18,20 +18,24 @@ import numpy as np
 
 from rov_adaptive_control.compilation import ENABLED, kernel
 
+# ndarray.sum without its Python-level wrapper (the same reduction): the numpy forms below
+# run only as Python (compiled kernels call the loop forms).
+_add_up = np.add.reduce
+
 
 def matvec(A, x):
     """A x (6,): entry i is sum_j A[i, j] x[j]."""
-    return (A * x).sum(axis=1)
+    return _add_up(A * x, axis=1)
 
 
 def matvec_transposed(A, x):
     """A^T x (6,): entry j is sum_i A[i, j] x[i]."""
-    return (A.T * x).sum(axis=1)
+    return _add_up(A.T * x, axis=1)
 
 
 def dot(x, y):
     """x^T y, a float: sum_i x[i] y[i]."""
-    return (x * y).sum()
+    return _add_up(x * y)
 
 
 def outer(u, v):
@@ -56,7 +60,7 @@ def masked_block_outer(M, w, x):
 def block_matmul(A, B):
     """(n, 6, 6): A_k B_k for each block, entry [i, j] summing A[k, i, m] B[k, m, j] over m."""
     n = A.shape[0]
-    return (A.reshape(n, 6, 6, 1) * B.reshape(n, 1, 6, 6)).sum(axis=2)
+    return _add_up(A.reshape(n, 6, 6, 1) * B.reshape(n, 1, 6, 6), axis=2)
 
 
 def block_scale(alphas, W):
