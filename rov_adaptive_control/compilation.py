@@ -7,14 +7,50 @@ numba is disabled when it is not installed, when ROV_NO_NUMBA=1, or when NUMBA_D
 (numba's own switch: then numba.njit would return the Python function anyway).
 
 Kernels are compiled with cache=True (the nodes, the simulator and a sweep's workers load the
-machine code instead of compiling it) and error_model="numpy" (a division by zero gives inf
+machine code instead of compiling it; the cache directory is keyed on the kernels' sources,
+see cache_dir) and error_model="numpy" (a division by zero gives inf
 or NaN as numpy does, instead of raising inside the kernel).
 """
+import hashlib
 import os
+from pathlib import Path
+
+PACKAGE_DIR = Path(__file__).resolve().parent
+# The layers whose modules hold kernels: a kernel compiled in one file may inline kernels of
+# the others.
+KERNEL_SOURCES = ("compilation.py", "products.py", "model", "control", "sim")
+
+
+def kernel_sources_digest() -> str:
+    """A short hash of every Python source under KERNEL_SOURCES.
+
+    numba's cache checks only the modification time of the file that defines a kernel, not
+    of the files whose kernels it calls: after an edit of fossen.py, a cached rk4_sample of
+    integrators.py would still run the old right-hand side. Keying the cache directory on
+    the sources of all kernels makes any edit start from a fresh cache.
+    """
+    digest = hashlib.sha256()
+    for entry in KERNEL_SOURCES:
+        path = PACKAGE_DIR / entry
+        files = sorted(path.rglob("*.py")) if path.is_dir() else [path]
+        for source in files:
+            digest.update(str(source.relative_to(PACKAGE_DIR)).encode())
+            digest.update(source.read_bytes())
+    return digest.hexdigest()[:16]
+
+
+def cache_dir() -> Path:
+    """Where the compiled kernels are cached: NUMBA_CACHE_DIR when the user set it, else
+    $XDG_CACHE_HOME (default ~/.cache)/rov_adaptive_control/numba-<kernel_sources_digest>."""
+    base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
+    return base / "rov_adaptive_control" / f"numba-{kernel_sources_digest()}"
+
 
 try:
     if os.environ.get("ROV_NO_NUMBA") == "1":
         raise ImportError("ROV_NO_NUMBA=1")
+    if not os.environ.get("NUMBA_CACHE_DIR"):
+        os.environ["NUMBA_CACHE_DIR"] = str(cache_dir())
     import numba
 except ImportError:
     numba = None

@@ -5,14 +5,13 @@ Both designs use these (docs/equations.md, section 4). `sample_errors` is a kern
 its checked form for Python callers. J and J^-1 come from kinematics.jacobians, with its
 gimbal-lock rule.
 """
-import math
 from collections import namedtuple
 
 import numpy as np
 
 from rov_adaptive_control.compilation import kernel
 from rov_adaptive_control.products import matvec
-from rov_adaptive_control.model.kinematics import gimbal_lock_error, jacobians
+from rov_adaptive_control.model.kinematics import gimbal_lock_error, jacobians, pose_difference
 
 # A sample (6, 6), the one input array of the laws' kernels: these rows, the measurement at
 # t_n and the references at t_n and t_(n+1). stack_sample builds it.
@@ -24,7 +23,6 @@ ETA_M, NU_M, ETA_R, ETA_R_DOT, ETA_R_NEXT, ETA_R_DOT_NEXT = range(6)
 ERRORS_OK = 0
 LOCKED_AT_MEASUREMENT = 1
 LOCKED_AT_PREDICTION = 2
-_TWO_PI = 2.0 * math.pi
 
 TrackingErrors = namedtuple(
     "TrackingErrors", "eta_err nu_err v_ref J_n eta_pred eta_err_next v_ref_next a")
@@ -38,21 +36,6 @@ eta_err_next, v_ref_next : eta~ and v_ref at t_(n+1), at eta_pred and the refere
 a : h (J_n nu~_n + eta_r_dot,n) + eta_r,n - eta_r,n+1 (angles wrapped), so that
     eta~_(n+1) = (I - h K_p) eta~_n + a (the terms of b_bar, c_bar in (30)-(32)).
 """
-
-
-def wrap_angle_scalar(angle):
-    """angle (rad, a float) wrapped to (-pi, pi]. A kernel: float % has Python's semantics
-    (the sign of the divisor) compiled and not, the same as numpy's mod."""
-    wrapped = (float(angle) + math.pi) % _TWO_PI - math.pi
-    return math.pi if wrapped == -math.pi else wrapped
-
-
-def pose_error(eta, eta_r):
-    """eta - eta_r (6,) with the three angle errors wrapped to (-pi, pi], eq. (19). A kernel."""
-    err = eta - eta_r
-    for i in range(3, 6):
-        err[i] = wrap_angle_scalar(err[i])
-    return err
 
 
 def sample_errors(sample, K_p, h_s):
@@ -69,16 +52,16 @@ def sample_errors(sample, K_p, h_s):
     J_n, J_n_inv = np.empty((6, 6)), np.empty((6, 6))
     if not jacobians(eta_m, J_n, J_n_inv):
         return LOCKED_AT_MEASUREMENT, float(eta_m[4]), _unread_errors()
-    eta_err = pose_error(eta_m, eta_r)
+    eta_err = pose_difference(eta_m, eta_r)
     v_ref = matvec(J_n_inv, eta_r_dot - matvec(K_p, eta_err))
     nu_err = nu_m - v_ref
     eta_pred = eta_m + h_s * matvec(J_n, nu_m)  # eq. (10)/(16)
     J_pred, J_pred_inv = np.empty((6, 6)), np.empty((6, 6))
     if not jacobians(eta_pred, J_pred, J_pred_inv):
         return LOCKED_AT_PREDICTION, float(eta_pred[4]), _unread_errors()
-    eta_err_next = pose_error(eta_pred, eta_r_next)
+    eta_err_next = pose_difference(eta_pred, eta_r_next)
     v_ref_next = matvec(J_pred_inv, eta_r_dot_next - matvec(K_p, eta_err_next))
-    a = h_s * (matvec(J_n, nu_err) + eta_r_dot) - pose_error(eta_r_next, eta_r)
+    a = h_s * (matvec(J_n, nu_err) + eta_r_dot) - pose_difference(eta_r_next, eta_r)
     return ERRORS_OK, 0.0, TrackingErrors(eta_err, nu_err, v_ref, J_n, eta_pred, eta_err_next,
                                           v_ref_next, a)
 
@@ -90,8 +73,6 @@ def _unread_errors():
     return TrackingErrors(nan6, nan6, nan6, np.full((6, 6), np.nan), nan6, nan6, nan6, nan6)
 
 
-wrap_angle_scalar = kernel(wrap_angle_scalar)
-pose_error = kernel(pose_error)
 _unread_errors = kernel(_unread_errors)
 sample_errors = kernel(sample_errors)
 

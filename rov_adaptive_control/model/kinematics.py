@@ -244,24 +244,47 @@ def body_velocities(eta: np.ndarray, eta_dot: np.ndarray) -> np.ndarray:
     return matvec_many(J_inv_many(eta), eta_dot)
 
 
-def wrap_angle(angle):
-    """Wrap angle(s) in rad to (-pi, pi]."""
-    wrapped = np.mod(np.asarray(angle, dtype=float) + np.pi, 2.0 * np.pi) - np.pi
-    return np.where(wrapped == -np.pi, np.pi, wrapped)
-
-
-def _wrap_scalar(angle: float) -> float:
-    """wrap_angle of one Python float: Python's % on floats is numpy's mod (sign of the
-    divisor), so both give the same numbers."""
-    wrapped = (angle + math.pi) % _TWO_PI - math.pi
+def wrap(angle: float) -> float:
+    """angle (rad) wrapped to (-pi, pi]: the one wrap rule. A kernel: float % has Python's
+    semantics (the sign of the divisor) compiled and not."""
+    wrapped = (float(angle) + math.pi) % _TWO_PI - math.pi
     return math.pi if wrapped == -math.pi else wrapped
 
 
-def pose_error(eta: np.ndarray, eta_r: np.ndarray) -> np.ndarray:
-    """eta~ (6,) = eta - eta_r with the three angle errors wrapped to (-pi, pi], paper eq. (19)."""
-    err = np.asarray(eta, dtype=float) - np.asarray(eta_r, dtype=float)
-    err[3:] = [_wrap_scalar(a) for a in err[3:].tolist()]
+def pose_difference(eta, eta_r):
+    """eta - eta_r (6,) with the three angle differences wrapped to (-pi, pi]: the pose error
+    eta~ of paper eq. (19). eta, eta_r : (6,) float arrays, NED pose, m and rad. A kernel:
+    the laws' compiled steps call it; pose_error is its form for any array-like."""
+    err = eta - eta_r
+    for i in range(3, 6):
+        err[i] = wrap(err[i])
     return err
+
+
+def _wrap_all(angles, out) -> None:
+    """out[i] = wrap(angles[i]) for flat float arrays (a kernel: one loop, compiled)."""
+    for i in range(angles.shape[0]):
+        out[i] = wrap(angles[i])
+
+
+wrap = kernel(wrap)
+pose_difference = kernel(pose_difference)
+_wrap_all = kernel(_wrap_all)
+
+
+def pose_error(eta, eta_r) -> np.ndarray:
+    """eta~ (6,) = eta - eta_r with the angle errors wrapped to (-pi, pi], paper eq. (19);
+    eta, eta_r : (6,) array-likes, NED pose, m and rad."""
+    return pose_difference(np.asarray(eta, dtype=float), np.asarray(eta_r, dtype=float))
+
+
+def wrap_angle(angle) -> np.ndarray:
+    """wrap of every element of angle (rad; a number or an array of any shape), as an array
+    of angle's shape."""
+    angles = np.array(angle, dtype=float, order="C")
+    out = np.empty(angles.shape)
+    _wrap_all(angles.reshape(-1), out.reshape(-1))
+    return out
 
 
 def euler_to_quaternion(phi: float, theta: float, psi: float) -> np.ndarray:

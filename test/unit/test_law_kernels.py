@@ -15,7 +15,7 @@ from rov_adaptive_control.control import adaptation, dac, daac, tracking
 from rov_adaptive_control.control.config import ControllerConfig
 from rov_adaptive_control.control.gains import DAAC_BLOCKS, DAC_BLOCKS
 from rov_adaptive_control.control.robust import RobustAdaptation
-from rov_adaptive_control.model import regressor
+from rov_adaptive_control.model import kinematics, regressor
 from rov_adaptive_control.model.kinematics import GimbalLockError
 from rov_adaptive_control.model.regressor import MASKS, N_BLOCKS
 from rov_adaptive_control.model.vehicle import PAPER_M_LOWER
@@ -94,8 +94,8 @@ def update_args(n, scalar):
 # (kernel, arguments, how many of the last arguments are outputs it writes)
 KERNEL_CASES = [
     (products.quadratic_form, lambda: (vec(), mat(), vec()), 0),
-    (tracking.wrap_angle_scalar, lambda: (float(RNG.uniform(-20, 20)),), 0),
-    (tracking.pose_error, lambda: (pose(), pose()), 0),
+    (kinematics.wrap, lambda: (float(RNG.uniform(-20, 20)),), 0),
+    (kinematics.pose_difference, lambda: (pose(), pose()), 0),
     (tracking.sample_errors, errors_args, 0),
     (regressor.write_regressor_vectors, lambda: (pose(), vec(), np.full((15, 6), np.nan)), 1),
     (regressor.phi, lambda: (RNG.normal(size=(16, 6, 6)), RNG.normal(size=(16, 6))), 0),
