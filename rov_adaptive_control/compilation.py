@@ -40,8 +40,12 @@ def kernel_sources_digest() -> str:
 
 
 def cache_dir() -> Path:
-    """Where the compiled kernels are cached: NUMBA_CACHE_DIR when the user set it, else
-    $XDG_CACHE_HOME (default ~/.cache)/rov_adaptive_control/numba-<kernel_sources_digest>."""
+    """The cache directory the package gives numba:
+    $XDG_CACHE_HOME (default ~/.cache)/rov_adaptive_control/numba-<kernel_sources_digest>.
+
+    At import this module sets NUMBA_CACHE_DIR to it, unless the user has set NUMBA_CACHE_DIR
+    (numba then caches there, with only its own timestamp check) or ROV_NO_NUMBA=1.
+    """
     base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
     return base / "rov_adaptive_control" / f"numba-{kernel_sources_digest()}"
 

@@ -1,1 +1,2 @@
-"""Control layer: gains, tracking errors, the DAC and DAAC laws, robust options, baselines. No ROS."""
+"""Control layer: gains, tracking errors, DAC and DAAC, their shared update, robust options,
+baselines, the safety supervisor and its limits. No ROS."""

@@ -1,4 +1,4 @@
-"""Non-adaptive baselines behind the adaptive laws' interface (laws.AdaptiveLaw).
+"""Non-adaptive baselines behind the adaptive laws' interface (adaptation.AdaptiveLaw).
 
 PID : a per-DOF PID on the pose error expressed in the body frame, with anti-windup.
 CT : computed torque with the plant's nominal model (M, C, D, g_F without mass events).

@@ -25,8 +25,9 @@ class GimbalLockError(ValueError):
 
 
 def gimbal_lock_error(theta: float) -> GimbalLockError:
-    """The refusal of T(phi, theta) at theta (rad, a Python float), as J, J^-1 and the
-    compiled laws (compiled_laws.py) raise it."""
+    """The refusal of T(phi, theta) at theta (rad, a Python float), as J, J^-1, the plant
+    and the laws raise it (the kernels return pitch_is_locked's verdict; their Python
+    callers raise this)."""
     return GimbalLockError(
         f"theta = {theta!r} rad is within {GIMBAL_LOCK_MARGIN_RAD} rad of +-pi/2: "
         "the Euler-angle rate matrix T(phi, theta) is singular there")
