@@ -6,7 +6,8 @@ angles (rad). nu = [u, v, w, p, q, r]: body velocity, m/s and rad/s, FRD.
 R_zyx, T and T^-1 are each written once, as kernels (rov_adaptive_control.compilation) that
 fill a block of a given array: J, J^-1 (one pose or N poses at once), the compiled control
 laws and the plant (model.fossen.state_derivative) all call them. One gimbal-lock rule,
-pitch_is_locked, refuses T near theta = +-pi/2.
+pitch_is_locked, refuses T near theta = +-pi/2; one wrap rule, wrap, maps an angle to
+(-pi, pi], and pose_difference is the pose error eta~ of paper eq. (19) with it.
 """
 import math
 
