@@ -54,6 +54,15 @@ def load_compilation(package_dir: Path, monkeypatch):
     return module
 
 
+def unset(monkeypatch, name: str, how) -> None:
+    """Leave the variable name out of the environment (how None) or set it empty (how ""),
+    which the module counts as unset."""
+    if how is None:
+        monkeypatch.delenv(name, raising=False)
+    else:
+        monkeypatch.setenv(name, how)
+
+
 def flip_a_byte(path: Path) -> None:
     """Change one byte of path (the last one, a newline, becomes a space)."""
     data = bytearray(path.read_bytes())
@@ -128,10 +137,7 @@ def test_cache_dir_is_under_xdg_cache_home(package, monkeypatch, tmp_path):
 
 @pytest.mark.parametrize("xdg", [None, ""])
 def test_cache_dir_defaults_to_dot_cache_in_home(package, monkeypatch, tmp_path, xdg):
-    if xdg is None:
-        monkeypatch.delenv("XDG_CACHE_HOME", raising=False)
-    else:
-        monkeypatch.setenv("XDG_CACHE_HOME", xdg)  # empty counts as unset
+    unset(monkeypatch, "XDG_CACHE_HOME", xdg)
     monkeypatch.setenv("HOME", str(tmp_path / "home"))
     copy = load_compilation(package, monkeypatch)
     assert copy.cache_dir() == (tmp_path / "home" / ".cache" / "rov_adaptive_control"
@@ -142,10 +148,7 @@ def test_cache_dir_defaults_to_dot_cache_in_home(package, monkeypatch, tmp_path,
 def test_numba_gets_the_keyed_directory_unless_the_user_chose_one(package, monkeypatch,
                                                                    tmp_path, user_value):
     monkeypatch.delenv("ROV_NO_NUMBA", raising=False)
-    if user_value is None:
-        monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
-    else:
-        monkeypatch.setenv("NUMBA_CACHE_DIR", user_value)  # empty counts as unset
+    unset(monkeypatch, "NUMBA_CACHE_DIR", user_value)
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
     copy = load_compilation(package, monkeypatch)
     assert os.environ["NUMBA_CACHE_DIR"] == str(copy.cache_dir())
