@@ -6,7 +6,7 @@ repeats (the machine is shared: read medians, and the spread as the noise):
     one-off load (or first compile) time, kept out of every figure below;
   dac_step, daac_step : per-sample time of law.step in-process, median and p99 (us);
   plant_step_per_sample : PlantSimulator.step (RK4, 10 substeps), median and p99 (us);
-  offline_paper_mission_300s : real-time factor of simulate() on one core (after a warm-up
+  offline_paper_mission : real-time factor of simulate() of the 300 s mission (30 s with --quick) on one core (after a warm-up
     run, so that numba's one-off load is not counted; it is reported separately);
   integration_error : the plant's per-sample error of the default 10 substeps against a
     100-substep RK4 reference, from the same state with the same wrench, along the paper
@@ -34,7 +34,6 @@ from rov_adaptive_control.sim.reference import make_path
 from rov_adaptive_control.sim.scenario import Scenario, plant_params
 from rov_adaptive_control.control.config import ControllerConfig
 from rov_adaptive_control.sim.closed_loop import simulate
-from rov_adaptive_control import compilation
 from rov_adaptive_control.sim.plant import PlantSimulator
 
 REFERENCE_SUBSTEPS = 100
