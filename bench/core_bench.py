@@ -6,8 +6,9 @@ repeats (the machine is shared: read medians, and the spread as the noise):
     one-off load (or first compile) time, kept out of every figure below;
   dac_step, daac_step : per-sample time of law.step in-process, median and p99 (us);
   plant_step_per_sample : PlantSimulator.step (RK4, 10 substeps), median and p99 (us);
-  offline_paper_mission : real-time factor of simulate() of the 300 s mission (30 s with --quick) on one core (after a warm-up
-    run, so that numba's one-off load is not counted; it is reported separately);
+  offline_paper_mission : real-time factor of simulate() of the 300 s mission (30 s with
+    --quick) on one core (after a warm-up run, so that numba's one-off load is not counted;
+    it is reported separately);
   integration_error : the plant's per-sample error of the default 10 substeps against a
     100-substep RK4 reference, from the same state with the same wrench, along the paper
     mission, the reference switching masses at the tested plant's instants (not timed);
