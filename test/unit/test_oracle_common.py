@@ -36,6 +36,20 @@ N_REG = 15
 ROOT_ZERO_NORM = 1e-12
 
 
+def case_study_damping() -> tuple:
+    """(D_l (6, 6), D_q (6, 6, 6)) of the case study (docs/equations.md §3), written here:
+    the diagonal with the couplings D_l[3, 1], D_l[4, 0], and D_q[i] the |nu_i| block with the
+    couplings [3, 1] of the |nu_1| block and [4, 0] of the |nu_0| block."""
+    D_l = np.diag([6.5, 9.75, 14.3, 0.1747, 0.3682, 0.3553])
+    D_l[3, 1], D_l[4, 0] = 2.4375, 1.5625
+    D_q = np.zeros((6, 6, 6))
+    for i, d in enumerate([130.0, 195.0, 286.0, 5.0052, 10.5485, 10.1787]):
+        D_q[i, i, i] = d
+    D_q[1, 3, 1] = 48.75
+    D_q[0, 4, 0] = 32.5
+    return D_l, D_q
+
+
 # ---------------------------------------------------------------- kinematics (Fossen 2.18, 2.29)
 
 def rotation(phi, theta, psi):

@@ -18,6 +18,7 @@ from rov_adaptive_control.model.vehicle import (
     MassEvent, NoiseParams, PlantParams, VehicleParams, paper_mass_events)
 from rov_adaptive_control.sim.plant import PlantSimulator
 from rov_adaptive_control.model.kinematics import GimbalLockError
+from test_oracle_common import case_study_damping
 
 RNG = np.random.default_rng(777)
 G = 9.81
@@ -31,13 +32,7 @@ PICKUP_A = np.array([6.3, 15.4, 0.115, 0.115, 0.261, 0.276])
 DEPOSIT_B = -np.array([20.0, 20.0, 20.0, 1.25, 1.25, 0.0])
 DEPOSIT_A = -np.array([12.6, 30.8, 0.23, 0.23, 0.521, 0.551])
 M_LOWER = np.array([60.0, 60.0, 60.0, 5.0, 10.0, 10.0])
-D_L = np.diag([6.5, 9.75, 14.3, 0.1747, 0.3682, 0.3553])
-D_L[3, 1], D_L[4, 0] = 2.4375, 1.5625
-D_Q = np.zeros((6, 6, 6))
-for _i, _d in enumerate([130.0, 195.0, 286.0, 5.0052, 10.5485, 10.1787]):
-    D_Q[_i, _i, _i] = _d
-D_Q[1, 3, 1] = 48.75
-D_Q[0, 4, 0] = 32.5
+D_L, D_Q = case_study_damping()
 T_A, T_B = 45.0, 176.41592653589794
 SIGMA_ETA = np.array([0.01, 0.01, 0.01, 0.001, 0.001, 0.001])
 SIGMA_NU = np.array([0.01, 0.01, 0.01, 0.001, 0.001, 0.001])

@@ -15,18 +15,13 @@ from rov_adaptive_control.model.regressor import (
     regressor_vectors, true_blocks)
 from rov_adaptive_control.model.fossen import RigidBody
 from rov_adaptive_control.model.vehicle import VehicleParams
+from test_oracle_common import case_study_damping
 
 RNG = np.random.default_rng(99)
 G = 9.81
 M_DIAG = np.array([80.0, 80.0, 80.0, 4.39, 8.06, 9.17]) + np.array(
     [75.0, 126.0, 308.0, 2.3, 5.21, 5.51])
-D_L = np.diag([6.5, 9.75, 14.3, 0.1747, 0.3682, 0.3553])
-D_L[3, 1], D_L[4, 0] = 2.4375, 1.5625
-D_Q = np.zeros((6, 6, 6))
-for _i, _d in enumerate([130.0, 195.0, 286.0, 5.0052, 10.5485, 10.1787]):
-    D_Q[_i, _i, _i] = _d
-D_Q[1, 3, 1] = 48.75
-D_Q[0, 4, 0] = 32.5
+D_L, D_Q = case_study_damping()
 W = 80.0 * G
 B1 = np.zeros((6, 6))
 B2 = np.zeros((6, 6))
