@@ -77,3 +77,7 @@ MUTATIONS = [
         (PRODUCTS, "s += W[k, i, j] * M[k, i, j] * x[k, j]", "s += W[k, i, j] * x[k, j]"),
     ], {"numba": True, "must_fail": LOOP_FORM_CHECK}),
 ]
+
+# The products' own oracle runs first: the first failure then names the product's
+# definition rather than a law that uses it.
+FIRST_TESTS = ("test/unit/test_oracle_products.py",)

@@ -309,6 +309,28 @@ def run_mutation(pristine: Path, work_root: Path, mutation, tests, timeout_s,
             "tail": result["tail"] if status != "caught" else ""}
 
 
+def compact_row(row) -> dict:
+    """row without the fields that say nothing here: the failure list when it is the first
+    failure alone, the numba fields of a Python run, the exit code and tail of a catch."""
+    out = dict(row)
+    if out["n_failures"] <= 1 and out["must_fail"] is None:
+        del out["failures"]
+    if not out["numba"]:
+        for key in ("numba", "must_fail", "required_failure"):
+            del out[key]
+    if out["caught"]:
+        del out["tail"], out["returncode"]
+    return out
+
+
+def write_json(path: Path, head: dict, rows) -> None:
+    """head's fields, then "mutations": one compact row per line (the file stays small)."""
+    lines = [json.dumps(head, indent=1)[:-2] + ',\n "mutations": [']
+    lines += [" " + json.dumps(compact_row(r)) + ("," if i < len(rows) - 1 else "")
+              for i, r in enumerate(rows)]
+    path.write_text("\n".join(lines) + "\n ]\n}\n")
+
+
 def print_table(rows) -> None:
     w_id = max([len("id")] + [len(r["id"]) for r in rows])
     for catalogue in dict.fromkeys(r["catalogue"] for r in rows):
@@ -451,13 +473,12 @@ def main(argv=None) -> int:
     for r in survivors:
         print(f"\n{r['id']} ({r['status']}):\n{r['tail']}")
     if args.json:
-        Path(args.json).write_text(json.dumps({
-            "command": " ".join([Path(sys.argv[0]).name] + (sys.argv[1:] if argv is None
-                                                            else list(argv))),
+        write_json(Path(args.json), {
+            "command": " ".join(["python bench/mutations.py"]
+                                + (sys.argv[1:] if argv is None else list(argv))),
             "tests": tests_of, "deselect": args.deselect, "jobs": args.jobs,
             "seconds": round(elapsed, 1), "baselines": baselines,
-            "caught": len(rows) - len(survivors), "total": len(rows),
-            "mutations": rows}, indent=1) + "\n")
+            "caught": len(rows) - len(survivors), "total": len(rows)}, rows)
     return 1 if survivors else 0
 
 
