@@ -18,8 +18,7 @@ $(STAMP): setup.py
 	$(PY) -m pip install -q -e '.[ros,test,fast,dask,record]'
 	# numba compiles the kernels once into its cache here, so that no node start-up (or
 	# test deadline) pays the first compile of several seconds.
-	$(PY) -c "from rov_adaptive_control.control.config import ControllerConfig; from rov_adaptive_control.sim.scenario import Scenario; from rov_adaptive_control.sim.closed_loop import simulate; \
-	[simulate(Scenario(duration_s=0.5), ControllerConfig(d).build(0.05)) for d in ('DAC', 'DAAC')]"
+	$(PY) -c "from rov_adaptive_control.sim.warm_up import load_kernels; load_kernels()"
 	touch $(STAMP)
 
 demo: $(STAMP)

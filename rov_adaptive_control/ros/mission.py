@@ -33,6 +33,7 @@ from rov_adaptive_control.parameters.flags import HELP_FORMATTER, Flag, add_flag
 from rov_adaptive_control.parameters.plant import PLANT_SIM, scenario as plant_scenario
 from rov_adaptive_control.parameters.reference import REFERENCE_PATH
 from rov_adaptive_control.parameters.taps import FOXGLOVE_BRIDGE, MCAP_RECORDER
+from rov_adaptive_control.sim.warm_up import load_kernels
 
 # name, module, parameters file, declarations of the three vehicle nodes
 NODES = (
@@ -279,6 +280,7 @@ def _run_in_domain(args, out: Path, config_dir: Path, domain: int) -> int:
 
 def main(argv=None) -> int:
     args = parse_args(argv)
+    load_kernels()                      # the monitor's, before the nodes run beside it
     try:
         return run(args)
     except FileNotFoundError as exc:

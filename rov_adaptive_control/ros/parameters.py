@@ -20,6 +20,7 @@ from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityP
 from rov_adaptive_control.parameters.declaration import (BOOL, DOUBLE, DOUBLE_ARRAY, INTEGER,
                                                          STRING, STRING_ARRAY)
 from rov_adaptive_control.ros.executor import LeanExecutor
+from rov_adaptive_control.sim.warm_up import load_kernels
 
 # Reliable, volatile, deep enough that real-time mode never blocks on one slow reader.
 STREAM_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=50,
@@ -118,6 +119,7 @@ def run_node(node_class, args=None) -> None:
     """main() body of every node, as ros2/demos demo_nodes_py talker does it, spun by
     LeanExecutor (rclpy's SingleThreadedExecutor with a short hot path)."""
     rclpy.init(args=args)
+    load_kernels()                      # numba's one-off loads before the loop, not in it
     node = node_class()
     executor = LeanExecutor()
     freeze_startup_objects()
