@@ -198,14 +198,25 @@ def J_and_inverse(eta: np.ndarray) -> tuple:
     return J_out, J_inv_out
 
 
+def _pose_trig(eta) -> tuple:
+    """trig of eta's angles (eta : (6,) NED pose), after the gimbal-lock rule on its pitch."""
+    phi, theta, psi = (float(a) for a in eta[3:6])
+    _check_theta(theta)
+    return trig(phi, theta, psi)
+
+
 def J(eta: np.ndarray) -> np.ndarray:
     """J(eta) (6, 6) = diag(R_zyx, T): eta_dot = J(eta) nu, Fossen eq. 2.40 and paper eq. (2)."""
-    return J_and_inverse(eta)[0]
+    out = np.empty((6, 6))
+    write_jacobian(_pose_trig(eta), out)
+    return out
 
 
 def J_inv(eta: np.ndarray) -> np.ndarray:
     """J(eta)^-1 (6, 6) = diag(R_zyx^T, T^-1), so that nu = J^-1(eta) eta_dot."""
-    return J_and_inverse(eta)[1]
+    out = np.empty((6, 6))
+    write_jacobian_inverse(_pose_trig(eta), out)
+    return out
 
 
 def gimbal_locked(theta: np.ndarray) -> np.ndarray:
