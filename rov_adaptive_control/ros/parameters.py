@@ -20,7 +20,6 @@ from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityP
 from rov_adaptive_control.parameters.declaration import (BOOL, DOUBLE, DOUBLE_ARRAY, INTEGER,
                                                          STRING, STRING_ARRAY)
 from rov_adaptive_control.ros.executor import LeanExecutor
-from rov_adaptive_control.sim.warm_up import load_kernels
 
 # Reliable, volatile, deep enough that real-time mode never blocks on one slow reader.
 STREAM_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=50,
@@ -115,11 +114,17 @@ def freeze_startup_objects() -> None:
     gc.freeze()
 
 
-def run_node(node_class, args=None) -> None:
+def run_node(node_class, args=None, kernels: bool = False) -> None:
     """main() body of every node, as ros2/demos demo_nodes_py talker does it, spun by
-    LeanExecutor (rclpy's SingleThreadedExecutor with a short hot path)."""
+    LeanExecutor (rclpy's SingleThreadedExecutor with a short hot path).
+
+    kernels : the node runs the core's numba kernels in its loop (the plant, the reference,
+    the controller): they are loaded before the node starts (sim/warm_up.py), not mid-run.
+    """
     rclpy.init(args=args)
-    load_kernels()                      # numba's one-off loads before the loop, not in it
+    if kernels:
+        from rov_adaptive_control.sim.warm_up import load_kernels  # the core, for loop nodes
+        load_kernels()
     node = node_class()
     executor = LeanExecutor()
     freeze_startup_objects()

@@ -378,7 +378,7 @@ class ControllerNode(Node):
 
 
 def main(args=None):
-    run_node(ControllerNode, args)
+    run_node(ControllerNode, args, kernels=True)
 
 
 if __name__ == "__main__":

@@ -314,7 +314,7 @@ class PlantNode(Node):
 
 
 def main(args=None):
-    run_node(PlantNode, args)
+    run_node(PlantNode, args, kernels=True)
 
 
 if __name__ == "__main__":

@@ -112,7 +112,7 @@ class ReferenceNode(Node):
 
 
 def main(args=None):
-    run_node(ReferenceNode, args)
+    run_node(ReferenceNode, args, kernels=True)
 
 
 if __name__ == "__main__":
