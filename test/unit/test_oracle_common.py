@@ -36,6 +36,18 @@ N_REG = 15
 ROOT_ZERO_NORM = 1e-12
 
 
+def random_gamma(rng, kind: str, n_blocks: int) -> tuple:
+    """(Gamma as the law takes it, Gamma as (n_blocks, 6, 6) matrices): per-block scalars in
+    [100, 1000] (kind "scalars"), or symmetric positive-definite matrices, so that a block
+    mix-up or a missing Gamma product shows."""
+    if kind == "scalars":
+        Gamma = rng.uniform(100, 1000, n_blocks)
+        return Gamma, Gamma[:, None, None] * np.eye(6)
+    A = rng.normal(size=(n_blocks, 6, 6))
+    Gamma_m = 100 * (np.einsum("kij,klj->kil", A, A) / 6 + np.eye(6))
+    return Gamma_m, Gamma_m
+
+
 def case_study_damping() -> tuple:
     """(D_l (6, 6), D_q (6, 6, 6)) of the case study (docs/equations.md §3), written here:
     the diagonal with the couplings D_l[3, 1], D_l[4, 0], and D_q[i] the |nu_i| block with the

@@ -12,7 +12,7 @@ from rov_adaptive_control.control.gains import DAAC_BLOCKS, make_gains
 from rov_adaptive_control.control.laws import DAAC, make_law
 from test_oracle_common import (H, M_LOWER, N_REG, OracleDAAC, J_inv_o, J_o, errors_o,
                                 gains_args, masks_o, moving_reference, phi_o,
-                                random_masked_blocks, random_refs, random_state,
+                                random_gamma, random_masked_blocks, random_refs, random_state,
                                 reference, rk4_vehicle_step)
 from rov_adaptive_control.model.fossen import RigidBody
 from rov_adaptive_control.model.vehicle import VehicleParams
@@ -93,13 +93,7 @@ def test_update_from_n0_is_minus_h_gamma_times_the_fd_gradient_of_the_realised_Q
     nu~^T tau(U) depends on U. The update at n = 0 must be U - h Gamma dQ'/dU, the gradient by
     finite differences of nu~^T tau(U) (tau from the law, nu~ from the oracle)."""
     rng = np.random.default_rng(32)
-    if gamma_kind == "scalars":
-        Gamma = rng.uniform(100, 1000, N_DAAC)
-        Gamma_m = Gamma[:, None, None] * np.eye(6)
-    else:
-        A = rng.normal(size=(N_DAAC, 6, 6))
-        Gamma_m = 100 * (np.einsum("kij,klj->kil", A, A) / 6 + np.eye(6))
-        Gamma = Gamma_m
+    Gamma, Gamma_m = random_gamma(rng, gamma_kind, N_DAAC)
     eta, nu = random_state(rng)
     ref_n, ref_n1 = random_refs(rng, eta)
     U0 = random_U(rng)

@@ -17,8 +17,8 @@ from rov_adaptive_control.model.vehicle import VehicleParams
 from test_oracle_common import (H, M_LOWER, M_LOWER_DIAG, N_REG, OracleDAC, J_inv_o,
                                 coriolis_structures_o, dac_tau_o, errors_o, euler_plant_step,
                                 gains_args, masks_o, moving_reference, phi_o, pose_err_o,
-                                random_masked_blocks, random_refs, random_state, reference,
-                                rk4_vehicle_step, vehicle_blocks)
+                                random_gamma, random_masked_blocks, random_refs, random_state,
+                                reference, rk4_vehicle_step, vehicle_blocks)
 
 K_P, K_V = gains_args()
 
@@ -247,13 +247,7 @@ def test_update_is_minus_gamma_times_the_gradient_of_the_realised_next_error(gam
     nu~_(n+1): the update must be U - Gamma grad |nu~_(n+1)|^2, grad by finite differences of
     the plant (not of the law's e). Per-block Gamma so that a block mix-up shows."""
     rng = np.random.default_rng(27)
-    if gamma_kind == "scalars":
-        Gamma = rng.uniform(100, 1000, N_REG)
-        Gamma_m = Gamma[:, None, None] * np.eye(6)
-    else:
-        A = rng.normal(size=(N_REG, 6, 6))
-        Gamma_m = 100 * (np.einsum("kij,klj->kil", A, A) / 6 + np.eye(6))
-        Gamma = Gamma_m
+    Gamma, Gamma_m = random_gamma(rng, gamma_kind, N_REG)
     eta0, nu0 = random_state(rng)
     ref0, ref1 = random_refs(rng, eta0)
     ref2 = reference(ref1.eta_r + H * ref1.eta_r_dot + 0.02, ref1.eta_r_dot - 0.1)
