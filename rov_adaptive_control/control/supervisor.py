@@ -325,7 +325,9 @@ class Supervisor:
             return self._answer_zero(n)
         law = self._law
         counters = self.counters
-        U_before = law.U.copy() if self._has_estimates else None
+        # A law's update replaces U, never writes into it (AdaptiveLaw.U): the array held
+        # here stays U_n whatever the step does, without a copy per sample.
+        U_before = law.U if self._has_estimates else None
         try:
             tau = law.step(n * self.h_s, eta_m, nu_m, ref_n, ref_n1)
             if self._has_estimates:
