@@ -42,10 +42,10 @@ def load_kernels() -> float:
     kinematics.body_velocities(np.zeros((2, 6)), np.zeros((2, 6)))
     kinematics.gimbal_locked(np.zeros(2))
     tracking_errors(eta, np.zeros(6), ref_n, ref_n1, np.eye(6), H_S)
-    plant = PlantSimulator(plant_params(Scenario(h_s=H_S), path), H_S, eta)
+    # A law steps a zero sample at construction and a Supervisor calls its output check
+    # (AdaptiveLaw._warm_up, Supervisor.__init__): building them loads their kernels.
     for design in ("DAC", "DAAC"):
-        law = ControllerConfig(design).build(H_S)
-        supervisor = Supervisor(law, H_S, SafetyLimits(), wait_for_clock=False)
-        supervisor.step(0, *plant.measure(), ref_n, ref_n1)
-    plant.step(np.zeros(6))
+        Supervisor(ControllerConfig(design).build(H_S), H_S, SafetyLimits(),
+                   wait_for_clock=False)
+    PlantSimulator(plant_params(Scenario(h_s=H_S), path), H_S, eta).step(np.zeros(6))
     return time.perf_counter() - start
