@@ -113,14 +113,20 @@ MUTATIONS = [
          "        if self._join_next"),
     ]),
     ("sup_arm_odometry_age_gt_flipped_to_ge", "arm: odometry age > flipped to >=", [
-        (SUPERVISOR, "wall_s - self._last_input_wall_s > limits.odometry_timeout_s:\n"
-                     '            return "no recent odometry"',
-         "wall_s - self._last_input_wall_s >= limits.odometry_timeout_s:\n"
-         '            return "no recent odometry"'),
+        (SUPERVISOR, "self.odometry_silence_s(wall_s) > limits.odometry_timeout_s or",
+         "self.odometry_silence_s(wall_s) >= limits.odometry_timeout_s or"),
     ]),
     ("sup_arm_reference_age_not_checked", "arm: reference age not checked", [
-        (SUPERVISOR, "wall_s - self._window_wall_s > limits.reference_timeout_s:",
+        (SUPERVISOR, "self._window_age_s(wall_s) > limits.reference_timeout_s:",
          "False:"),
+    ]),
+    ("sup_silence_on_wall_time_with_clock", "watchdog: silence on wall time with a clock", [
+        (SUPERVISOR, "        if not self.wait_for_clock:\n            return 0.0 if "
+                     "self._last_input_wall_s is None",
+         "        if True:\n            return 0.0 if self._last_input_wall_s is None"),
+    ]),
+    ("sup_clock_stall_rule_removed", "watchdog: stopped clock not seen", [
+        (SUPERVISOR, "elif stalled > limits.clock_timeout_s:", "elif False:"),
     ]),
     ("sup_arm_clock_not_checked", "arm: clock not checked", [
         (SUPERVISOR, '        if self.waiting_for_clock:\n            return "waiting for /clock"',

@@ -44,10 +44,12 @@
     input_timeout_samples: 3
     # failsafe when the newest reference window is older than this many samples at t_n (mission time); 8 = a 10-sample window less the two samples the law needs, so that a reference node lagging within its window is not a fault [samples]; [1, 1000000]; read-only when lock_safety_limits is true
     reference_timeout_samples: 8
-    # failsafe when no new odometry sample came for this long (wall time, steady clock) [s]; [0.001, 3600]; read-only when lock_safety_limits is true
+    # failsafe when no new odometry sample came for this long (wall time, steady clock; mission time of /clock with use_sim_time, so that a loaded machine slows a lock-step run, never trips it) [s]; [0.001, 3600]; read-only when lock_safety_limits is true
     odometry_timeout_s: 2.0
     # failsafe when odometry n waited this long for the reference at t_n and t_(n+1) (wall time; mission time of /clock with use_sim_time, so that a slow reference node in lock-step delays the run, never trips it) [s]; [0.001, 3600]; read-only when lock_safety_limits is true
     reference_timeout_s: 2.0
+    # with use_sim_time: failsafe when neither a new odometry sample nor an advance of /clock came for this long (wall time, steady clock): the plant (the clock's source) stopped [s]; [0.001, 3600]; read-only when lock_safety_limits is true
+    clock_timeout_s: 30.0
     # odometry / reference positions beyond +-this (NED) are refused [m]; [1, 1000000000]; read-only when lock_safety_limits is true
     max_abs_position_m: 10000000.0
     # odometry body velocities and reference rates beyond +-this are refused [m/s, rad/s]; [0.001, 1000000000]; read-only when lock_safety_limits is true

@@ -27,6 +27,7 @@ LIMIT_RANGES = {
     "reference_timeout_samples": (1, 1_000_000),
     "odometry_timeout_s": (1e-3, 3600.0),
     "reference_timeout_s": (1e-3, 3600.0),
+    "clock_timeout_s": (1e-3, 3600.0),
     "max_abs_position_m": (1.0, 1e9),
     "max_abs_velocity": (1e-3, 1e9),
     "max_speed_m_s": (1e-3, 1e9),
@@ -94,8 +95,13 @@ class SafetyLimits:
     input_timeout_samples : failsafe when the odometry skips more samples than this.
     reference_timeout_samples : failsafe when the newest reference window is older than
         this many samples at t_n (8: a 10-sample window less the two samples the law needs).
-    odometry_timeout_s : failsafe after this long (wall s) without a new odometry sample.
-    reference_timeout_s : failsafe when an odometry waited this long (wall s) for t_n, t_(n+1).
+    odometry_timeout_s : failsafe after this long without a new odometry sample (wall s;
+        with the supervisor's wait_for_clock mission s of the clock).
+    reference_timeout_s : failsafe when an odometry waited this long (wall s; mission s with
+        wait_for_clock) for t_n, t_(n+1).
+    clock_timeout_s : with wait_for_clock, failsafe when neither a new odometry sample nor
+        an advance of the clock came for this long (wall s): the plant, the clock's source,
+        stopped, which the rules in mission time cannot see.
     max_abs_position_m : odometry / reference positions beyond +-this (m, NED) are refused.
     max_abs_velocity : body velocities and reference rates beyond +-this (m/s, rad/s) are
         refused: finite, but they would overflow the regressor (nu_i nu_j).
@@ -112,6 +118,7 @@ class SafetyLimits:
     reference_timeout_samples: int = 8
     odometry_timeout_s: float = 2.0
     reference_timeout_s: float = 2.0
+    clock_timeout_s: float = 30.0
     max_abs_position_m: float = 1e7
     max_abs_velocity: float = 1e3
     max_speed_m_s: float = 10.0

@@ -32,8 +32,10 @@ its last (the stamp of a forged n + 1 cannot be told from the real one's).
 Failsafe (latched): it trips when the odometry skips more than input_timeout_samples
 samples, when the newest reference window is older than reference_timeout_samples samples
 at t_n, when no new odometry came for odometry_timeout_s or an odometry waited
-reference_timeout_s for its reference (wall seconds, with wait_for_clock mission seconds of
-the clock; from the first answer on), when the law
+reference_timeout_s for its reference (wall seconds; with wait_for_clock mission seconds of
+the clock, so that a loaded machine slows a lock-step run and never zeroes it; from the
+first answer on), with wait_for_clock when neither new odometry nor an advance of the clock
+came for clock_timeout_s wall seconds (a stopped plant stops the clock too), when the law
 fails or gives a non-finite wrench or estimates, when an estimate block moved more than
 max_estimate_deviation from its initial value, or when the clock jumps back (which also
 restarts the law from its initial estimates and forgets every sample). While tripped every
@@ -146,11 +148,12 @@ class Supervisor:
     law : an AdaptiveLaw (or a baseline: n_blocks = 0, no estimates, no p_bar history).
     h_s : sampling period h, s. limits : SafetyLimits (validated).
     wait_for_clock : answer nothing before the first `clock` (simulated time); the reference
-        wait (reference_timeout_s) is then counted in mission time, the time of the clock: in
-        lock-step the loop stands still while an odometry waits for its reference, so a
-        reference node slowed by a loaded machine delays the run and never trips it (a
-        missing one: the plant advances without a wrench after its own timeout, mission
-        time passes, the rule trips).
+        wait (reference_timeout_s) and the odometry silence (odometry_timeout_s) are then
+        counted in mission time, the time of the clock: in lock-step the loop stands still
+        while a sample is late, so a reference node or a plant slowed by a loaded machine
+        delays the run and never trips it (a missing reference: the plant advances without
+        a wrench after its own timeout, mission time passes, the rule trips). A plant that
+        stops stops the clock as well: clock_timeout_s (wall) sees that.
     timer : optional callable() -> s of a monotonic clock, for the overrun check; None = no
         check (offline, where the step's wall time means nothing).
     on_event : optional callable(kind, message) told of "failsafe" (a trip, message = the
@@ -185,12 +188,15 @@ class Supervisor:
         self._refs = {}                 # n -> reference sample (eta_r, eta_r_dot)
         self._window_n = None           # first sample of the newest window
         self._window_wall_s = None
+        self._window_clock_ns = None    # ... on the clock (wait_for_clock)
         self._odom = {}                 # n -> (eta_m, nu_m) waiting for references
         self._odom_wall_s = None        # when the oldest waiting odometry started to wait
         self._odom_clock_ns = None      # ... on the clock (wait_for_clock)
         self._last_answer = None        # (n, tau) of the last answer (repeats get it again)
         self._last_stepped = None       # n of the last sample the law stepped
         self._last_input_wall_s = None  # the last new odometry sample, wall s
+        self._last_input_clock_ns = None  # ... on the clock (wait_for_clock)
+        self._clock_wall_s = None       # when the clock last advanced, wall s
         self._last_position = None      # (n, position (3,) m) of the newest odometry taken
         self._repeat_wall_s = -math.inf  # when a repeat was last answered, wall s
         self._repeat_period_s = REPEAT_PERIOD_SAMPLES * self.h_s
@@ -307,6 +313,7 @@ class Supervisor:
             return []
         odom = self._odom
         self._last_input_wall_s = wall_s
+        self._last_input_clock_ns = self.clock_ns
         if not odom:
             self._odom_wall_s = wall_s
             self._odom_clock_ns = self.clock_ns
@@ -373,6 +380,7 @@ class Supervisor:
             return []
         self._window_n = n0
         self._window_wall_s = wall_s
+        self._window_clock_ns = self.clock_ns
         self._refs.update(samples)
         return self._answer_waiting(wall_s)
 
@@ -391,11 +399,14 @@ class Supervisor:
             self._last_stepped = None
             self._last_position = None
             self.rejoin = None
+            self._last_input_clock_ns = ns      # the silence counts on the new time line
             self._event("clock_jump", f"clock jumped back from {old * 1e-9:.3f} s to "
                                       f"{ns * 1e-9:.3f} s")
             self.trip(f"/clock jumped back from {old * 1e-9:.3f} s to {ns * 1e-9:.3f} s: "
                       "estimates reset")
         first = self.clock_ns is None
+        if first or ns != self.clock_ns:
+            self._clock_wall_s = wall_s
         self.clock_ns = ns
         return self._answer_waiting(wall_s) if first else []
 
@@ -639,10 +650,16 @@ class Supervisor:
         for every waiting sample, then a STOP wrench stamped with the next sample."""
         limits = self._limits
         if self.failsafe is None and self._last_input_wall_s is not None:
-            silence = wall_s - self._last_input_wall_s
+            silence = self.odometry_silence_s(wall_s)
+            stalled = self.clock_stall_s(wall_s)
             if silence > limits.odometry_timeout_s:
                 self.trip(f"odometry stale: none for {silence:.2f} s "
-                          f"(odometry_timeout_s = {limits.odometry_timeout_s})")
+                          f"({'mission' if self.wait_for_clock else 'wall'} time; "
+                          f"odometry_timeout_s = {limits.odometry_timeout_s})")
+            elif stalled > limits.clock_timeout_s:
+                self.trip(f"odometry stale: no new odometry and /clock still for "
+                          f"{stalled:.2f} s (wall time; clock_timeout_s = "
+                          f"{limits.clock_timeout_s}): the plant or its clock stopped")
             # Before the first answer the controller is starting up, not failing: waiting
             # for the first reference (slow discovery on a loaded machine) is no fault.
             elif self._odom and self._last_answer is not None and \
@@ -663,6 +680,35 @@ class Supervisor:
         answers.append(Answer(next_n, np.zeros(6), STOP))
         return answers
 
+    def odometry_silence_s(self, wall_s: float) -> float:
+        """How long no new odometry sample came, s: wall time, or with wait_for_clock
+        mission time of the clock (0 before the first sample). In lock-step the clock stands
+        still while a sample is late, so a loaded machine slows the run and never trips
+        this; a stopped clock is clock_stall_s's."""
+        if not self.wait_for_clock:
+            return 0.0 if self._last_input_wall_s is None else wall_s - self._last_input_wall_s
+        if self.clock_ns is None or self._last_input_clock_ns is None:
+            return 0.0
+        return (self.clock_ns - self._last_input_clock_ns) * 1e-9
+
+    def _window_age_s(self, wall_s: float) -> float:
+        """How old the newest reference window is, s: wall time, or with wait_for_clock
+        mission time (as odometry_silence_s)."""
+        if not self.wait_for_clock:
+            return wall_s - self._window_wall_s
+        if self.clock_ns is None or self._window_clock_ns is None:
+            return 0.0
+        return (self.clock_ns - self._window_clock_ns) * 1e-9
+
+    def clock_stall_s(self, wall_s: float) -> float:
+        """With wait_for_clock: how long neither a new odometry sample nor an advance of the
+        clock came, wall s (0 without wait_for_clock or before the first sample)."""
+        if not self.wait_for_clock or self._last_input_wall_s is None:
+            return 0.0
+        since = self._last_input_wall_s if self._clock_wall_s is None else \
+            max(self._last_input_wall_s, self._clock_wall_s)
+        return wall_s - since
+
     def _reference_wait_s(self, wall_s: float) -> float:
         """How long the oldest waiting odometry has waited for its reference, s: wall time,
         or with wait_for_clock mission time (see the class docstring)."""
@@ -676,10 +722,11 @@ class Supervisor:
         """'' when odometry and reference are fresh enough to control, else why not."""
         limits = self._limits
         if self._last_input_wall_s is None or \
-                wall_s - self._last_input_wall_s > limits.odometry_timeout_s:
+                self.odometry_silence_s(wall_s) > limits.odometry_timeout_s or \
+                self.clock_stall_s(wall_s) > limits.clock_timeout_s:
             return "no recent odometry"
         if self._window_wall_s is None or \
-                wall_s - self._window_wall_s > limits.reference_timeout_s:
+                self._window_age_s(wall_s) > limits.reference_timeout_s:
             return "no recent reference window"
         if self.waiting_for_clock:
             return "waiting for /clock"

@@ -156,10 +156,14 @@ ADAPTIVE_CONTROLLER = NodeParameters("adaptive_controller", (
            "samples the law needs, so that a reference node lagging within its window is not a "
            "fault", "samples"),
     _limit("odometry_timeout_s", "failsafe when no new odometry sample came for this long "
-           "(wall time, steady clock)", "s"),
+           "(wall time, steady clock; mission time of /clock with use_sim_time, so that a "
+           "loaded machine slows a lock-step run, never trips it)", "s"),
     _limit("reference_timeout_s", "failsafe when odometry n waited this long for the reference "
            "at t_n and t_(n+1) (wall time; mission time of /clock with use_sim_time, so that a "
            "slow reference node in lock-step delays the run, never trips it)", "s"),
+    _limit("clock_timeout_s", "with use_sim_time: failsafe when neither a new odometry "
+           "sample nor an advance of /clock came for this long (wall time, steady clock): the "
+           "plant (the clock's source) stopped", "s"),
     _limit("max_abs_position_m", "odometry / reference positions beyond +-this (NED) are "
            "refused", "m"),
     _limit("max_abs_velocity", "odometry body velocities and reference rates beyond +-this are "

@@ -96,9 +96,6 @@ REALTIME_CAP_FACTOR = 2.0
 # No new sample for this long (wall s) is no progress: above the plant's default
 # wrench_timeout_s (30 s), after which a lock-step plant advances without a wrench.
 STALL_TIMEOUT_S = 120.0
-# The controller's odometry_timeout_s in a lock-step mission (wall s), as the plant's default
-# wrench_timeout_s.
-LOCKSTEP_ODOMETRY_TIMEOUT_S = 30.0
 
 
 def default_timeout_s(duration_s: float, h_s: float, mode: str) -> float:
@@ -294,11 +291,7 @@ def node_commands(args, config_dir: Path) -> dict:
         "plant_sim": [f"min_ground_truth_subscribers:={taps}",
                       f"min_odometry_subscribers:={taps}"],
         "reference_path": [],
-        # lock-step: a loaded machine can stall a sample for seconds (2.05 s measured beside
-        # stress-ng --cpu 2), which the node's default odometry silence rule (2 s wall) would
-        # latch into a failsafe for the rest of the run; a stopped plant still trips it
-        "adaptive_controller": [f"odometry_timeout_s:={LOCKSTEP_ODOMETRY_TIMEOUT_S!r}"]
-        if args.values["mode"] == "lockstep" else [],
+        "adaptive_controller": [],
     }
     nodes = NODES
     if args.fault_relay is not None:

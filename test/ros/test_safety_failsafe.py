@@ -158,7 +158,7 @@ def test_killed_plant_failsafe_others_alive_restarted_plant_picked_up_after_rear
     sim = [Parameter("use_sim_time", value=True)]
     spinner.add(ReferenceNode(context=spinner.context, parameter_overrides=sim))
     controller = spinner.add(ControllerNode(context=spinner.context, parameter_overrides=sim + [
-        Parameter("odometry_timeout_s", value=0.5)]))
+        Parameter("odometry_timeout_s", value=0.5), Parameter("clock_timeout_s", value=0.5)]))
     test = spinner.add(Node("restart_test", context=spinner.context))
     test.create_subscription(Odometry, "/rov/odometry/ground_truth", inbox.callback("truth"),
                              RUN_READER_QOS)

@@ -47,7 +47,8 @@ def clocked(spinner, inbox):
     """(driver, controller node, rogue node with a matched diag_pub): the controller follows
     /clock; rogue.odom_pub and rogue.window_pub are the driver's publishers."""
     controller = spinner.add(ControllerNode(context=spinner.context, parameter_overrides=[
-        Parameter("use_sim_time", value=True), Parameter("odometry_timeout_s", value=0.5)]))
+        Parameter("use_sim_time", value=True), Parameter("odometry_timeout_s", value=0.5),
+        Parameter("clock_timeout_s", value=0.5)]))
     event = controller.supervisor._event       # waits on counters wake at each event
 
     def on_event(kind, message):

@@ -481,7 +481,8 @@ def test_with_a_clock_the_reference_wait_counts_mission_time_not_wall_seconds():
     (the plant advanced without a wrench) with the reference still missing trips it."""
     events = []
     sup = Supervisor(ScriptedLaw(), H, SafetyLimits(reference_timeout_s=2.0,
-                                                    odometry_timeout_s=1e3),
+                                                    odometry_timeout_s=1e3,
+                                                    clock_timeout_s=1e3),
                      wait_for_clock=True, on_event=lambda *e: events.append(e))
     sup.clock(0, 0.0)
     sup.offer_references(window(0, 2), 0, 0.0, 0)            # answers 0 once odometry 0 comes
@@ -494,6 +495,60 @@ def test_with_a_clock_the_reference_wait_counts_mission_time_not_wall_seconds():
     sup.tick(601.0)
     assert sup.failsafe is not None and "reference missing: odometry 1" in sup.failsafe
     assert "mission time" in sup.failsafe
+
+
+def answered_on_clock(**limits):
+    """A supervisor with wait_for_clock that answered sample 0 at wall 0 s, clock t_0."""
+    sup = Supervisor(ScriptedLaw(), H, SafetyLimits(**limits), wait_for_clock=True)
+    sup.clock(0, 0.0)
+    sup.offer_references(window(0, 40), 0, 0.0, 0)
+    assert [a.n for a in sup.offer_odometry(0, ETA, NU, 0.0, 0)] == [0]
+    return sup
+
+
+def t_ns(n):
+    return int(round(n * H * 1e9))
+
+
+def test_with_a_clock_the_odometry_silence_counts_mission_time_not_wall_seconds():
+    """Lock-step on a loaded machine: a sample late by many wall seconds (the clock stands
+    still with it) is no silence; mission time passing without odometry is."""
+    sup = answered_on_clock(odometry_timeout_s=2.0, clock_timeout_s=1e3)
+    assert sup.tick(600.0) == [] and sup.failsafe is None      # ten loaded minutes at t_0
+    assert sup.arm(600.0)[0]                                    # and fresh enough to arm
+    sup.clock(t_ns(1), 600.1)
+    sup.offer_odometry(1, ETA, NU, 600.1, t_ns(1))                # the late sample comes
+    sup.clock(t_ns(41), 601.0)                                    # 2 s of mission time later
+    assert sup.tick(900.0) == [] and sup.failsafe is None       # at the limit
+    sup.clock(t_ns(42), 901.0)
+    assert sup.arm(901.0) == (False, "not armed: no recent odometry")
+    assert sup.tick(901.0)[-1].kind == STOP
+    assert "odometry stale: none for 2.05 s (mission time" in sup.failsafe
+
+
+def test_with_a_clock_a_stopped_clock_trips_after_clock_timeout_s_wall():
+    """A plant that dies in lock-step stops the clock with its odometry: no mission time
+    passes, so clock_timeout_s (wall) ends the control; an advancing clock or new odometry
+    restarts its count."""
+    sup = answered_on_clock(odometry_timeout_s=2.0, clock_timeout_s=30.0)
+    assert sup.tick(30.0) == [] and sup.failsafe is None       # at the limit
+    sup.clock(t_ns(1), 25.0)                                      # the clock advanced at 25 s
+    assert sup.tick(55.0) == [] and sup.failsafe is None
+    sup.offer_odometry(1, ETA, NU, 50.0, t_ns(1))                 # new odometry at 50 s
+    assert sup.tick(80.0) == [] and sup.failsafe is None
+    assert sup.arm(80.0)[0]
+    assert sup.arm(80.0 + 1e-6) == (False, "not armed: no recent odometry")
+    stop, = sup.tick(80.0 + 1e-6)
+    assert stop.kind == STOP and stop.n == 2 and np.all(stop.tau == 0.0)
+    assert "/clock still for 30.00 s" in sup.failsafe and "clock_timeout_s" in sup.failsafe
+
+
+def test_without_a_clock_the_odometry_silence_stays_on_wall_time():
+    sup, _ = make(odometry_timeout_s=2.0, clock_timeout_s=1e3)
+    feed(sup, 0, wall_s=0.0)
+    assert sup.clock_stall_s(500.0) == 0.0
+    sup.tick(2.0 + 1e-6)
+    assert "odometry stale: none for 2.00 s (wall time" in sup.failsafe
 
 
 # --- the law's faults --------------------------------------------------------------------------
