@@ -9,12 +9,14 @@
     mode: lockstep
     # vehicle description file: a name in config/vehicles/ or a path (docs/vehicles.md); every node of a mission takes the same one; a vehicle file that passes its checks (known: bluerov2_heavy, paper_rov); read-only
     vehicle: paper_rov
-    # reference path: the reference node serves it, the plant starts at its eta_r(0) + initial_offset; one of: paper_mission, helix, lawnmower; read-only
+    # reference path: the reference node serves it, the plant starts at its eta_r(0) + initial_offset; one of: paper_mission, helix, lawnmower, waypoints; read-only
     path: paper_mission
     # size of the path: every length and depth of its geometry times this (a BlueROV2: 0.25, the paper mission a quarter of its size); every node of a mission takes the same one [dimensionless]; [0.001, 1000]; read-only
     path_scale: 1.0
     # speed along the path (the paper mission's and the helix's cruise speed, the lawnmower's mean leg speed); unset: the path's own (1, 1 and 0.5 m/s; a BlueROV2: 0.5); every node of a mission takes the same one [m/s]; [0.001, 100]; read-only
     # path_speed_mps: unset
+    # YAML waypoints file of path = waypoints (NED, m, rad; limits; docs/nodes.md, Waypoints file); empty for the built-in paths; every node of a mission takes the same one; empty, or a waypoints file that loads; set exactly when path = waypoints; read-only
+    waypoints_file: ''
     # eta(0) - eta_r(0): x, y, z, then phi, theta, psi [m (x3), rad (x3)]; [-1000, 1000] each; 6 elements; read-only
     initial_offset: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
     # sampling period h; every node of a mission takes the same one, and the stamps of the samples lie on the grid n h [s]; [0.0001, 10]; read-only

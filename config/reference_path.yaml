@@ -5,12 +5,14 @@
 /**:
   ros__parameters:
     use_sim_time: true
-    # reference path: the reference node serves it, the plant starts at its eta_r(0) + initial_offset; one of: paper_mission, helix, lawnmower; read-only
+    # reference path: the reference node serves it, the plant starts at its eta_r(0) + initial_offset; one of: paper_mission, helix, lawnmower, waypoints; read-only
     path: paper_mission
     # size of the path: every length and depth of its geometry times this (a BlueROV2: 0.25, the paper mission a quarter of its size); every node of a mission takes the same one [dimensionless]; [0.001, 1000]; read-only
     path_scale: 1.0
     # speed along the path (the paper mission's and the helix's cruise speed, the lawnmower's mean leg speed); unset: the path's own (1, 1 and 0.5 m/s; a BlueROV2: 0.5); every node of a mission takes the same one [m/s]; [0.001, 100]; read-only
     # path_speed_mps: unset
+    # YAML waypoints file of path = waypoints (NED, m, rad; limits; docs/nodes.md, Waypoints file); empty for the built-in paths; every node of a mission takes the same one; empty, or a waypoints file that loads; set exactly when path = waypoints; read-only
+    waypoints_file: ''
     # sampling period h; every node of a mission takes the same one, and the stamps of the samples lie on the grid n h [s]; [0.0001, 10]; read-only
     h_s: 0.05
     # samples per reference window (t_n ... t_(n+k-1)); at least 3: odometry n finds t_n and t_(n+1) in the window of t_(n-1) (in real time /clock t_n follows wrench n) [samples]; [3, 10000]; read-only

@@ -106,7 +106,7 @@ def load_run_folder(folder: Path) -> tuple:
     """(run dict, mass-change times s, design label) of an offline run's folder."""
     import json
 
-    from rov_adaptive_control.sim.reference import make_path
+    from rov_adaptive_control.sim.reference import WAYPOINTS, make_path
 
     missing = [name for name in ("timeseries.csv", "metrics.json")
                if not (folder / name).is_file()]
@@ -128,8 +128,9 @@ def load_run_folder(folder: Path) -> tuple:
         "tau": stack([f"tau_{n}" for n in WRENCH_NAMES]),
         "U_norms": stack([f"U_{k + 1}_norm" for k in range(n_blocks)]),
     }
+    # a waypoints file's path has no mass events (ReferencePath's default)
     events = tuple(make_path(metrics["path"]).mass_event_times_s) \
-        if metrics.get("mass_events") else ()
+        if metrics.get("mass_events") and metrics["path"] != WAYPOINTS else ()
     return run, events, metrics["design"]
 
 

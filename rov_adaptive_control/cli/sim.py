@@ -42,6 +42,7 @@ SCENARIO_FLAGS = (
          metavar=("X", "Y", "Z", "PHI", "THETA", "PSI")),
     Flag(PLANT("path_scale"), "--path-scale"),
     Flag(PLANT("path_speed_mps"), "--path-speed"),
+    Flag(PLANT("waypoints_file"), "--waypoints", metavar="FILE"),
     Flag(PLANT("attitude"), "--attitude"),
     Flag(PLANT("current_mean_mps"), "--current", metavar=("N", "E", "D")),
     Flag(PLANT("current_sigma_mps"), "--current-sigma", broadcast=True),
@@ -78,7 +79,9 @@ def _add_scenario_arguments(parser):
 
 def scenario_from(args) -> Scenario:
     """The Scenario of the flags (ValueError naming the option of a bad value)."""
-    return plant_scenario(flag_values(SCENARIO_FLAGS, args))
+    scenario = plant_scenario(flag_values(SCENARIO_FLAGS, args))
+    scenario.validate()
+    return scenario
 
 
 def controller_from(args, design: str):

@@ -7,7 +7,8 @@ simulator's Scenario (sim/scenario.py), so a node and `rov-sim` start from the s
 from rov_adaptive_control.model.vehicle_file import load_vehicle, vehicle_names
 from rov_adaptive_control.parameters.declaration import (DOUBLE, STRING, STRING_ARRAY,
                                                          ParameterDeclaration)
-from rov_adaptive_control.sim.reference import PATH_NAMES
+from rov_adaptive_control.sim.reference import PATH_NAMES, WAYPOINTS, check_path_source
+from rov_adaptive_control.sim.reference.waypoints import load_waypoints
 from rov_adaptive_control.sim.scenario import Scenario
 
 # The offline simulator's defaults: the source of every scenario parameter's default.
@@ -30,6 +31,33 @@ PATH_SPEED = ParameterDeclaration(
     "mission's and the helix's cruise speed, the lawnmower's mean leg speed); unset: the "
     "path's own (1, 1 and 0.5 m/s; a BlueROV2: 0.5); every node of a mission takes the same "
     "one", unit="m/s", bounds=(1e-3, 100.0))
+
+
+
+def _waypoints_problem(value: str) -> str:
+    """"" if value is empty or names a waypoints file that loads, else what is wrong."""
+    if not value:
+        return ""
+    try:
+        load_waypoints(value)
+    except OSError as exc:
+        return f"cannot read the waypoints file: {exc.strerror or exc}"
+    except ValueError as exc:
+        return str(exc).removeprefix(f"{value}: ")
+    return ""
+
+
+WAYPOINTS_FILE = ParameterDeclaration(
+    "waypoints_file", STRING, SCENARIO.waypoints_file, f"YAML waypoints file of path = "
+    f"{WAYPOINTS} (NED, m, rad; limits; docs/nodes.md, Waypoints file); empty for the "
+    "built-in paths; every node of a mission takes the same one",
+    check=_waypoints_problem, check_text="empty, or a waypoints file that loads",
+    rule=f"set exactly when path = {WAYPOINTS}")
+
+
+def path_source_rule(values: dict) -> None:
+    """The relation of path and waypoints_file (sim.reference.check_path_source)."""
+    check_path_source(values["path"], values["waypoints_file"])
 
 
 def _vehicle_problem(value: str) -> str:

@@ -6,7 +6,8 @@ from rov_adaptive_control.parameters.common import (APPLIED_WRENCH_TOPIC, GROUND
                                                     H_S, ODOMETRY_TOPIC, PATH, PATH_SCALE,
                                                     PATH_SPEED, SCENARIO,
                                                     THRUSTER_COMMAND_TOPIC, VEHICLE,
-                                                    WINDOW_TOPIC, WRENCH_TOPIC)
+                                                    WAYPOINTS_FILE, WINDOW_TOPIC,
+                                                    WRENCH_TOPIC, path_source_rule)
 from rov_adaptive_control.parameters.declaration import (BOOL, DOUBLE, DOUBLE_ARRAY, INTEGER,
                                                          STRING, STRING_ARRAY, NodeParameters,
                                                          ParameterDeclaration)
@@ -74,6 +75,7 @@ PLANT_SIM = NodeParameters("plant_sim", (
     PATH,
     PATH_SCALE,
     PATH_SPEED,
+    WAYPOINTS_FILE,
     P("initial_offset", DOUBLE_ARRAY, list(SCENARIO.initial_offset), "eta(0) - eta_r(0): x, y, "
       "z, then phi, theta, psi", unit="m (x3), rad (x3)", bounds=(-1e3, 1e3), lengths=(6,)),
     H_S,
@@ -134,7 +136,8 @@ PLANT_SIM = NodeParameters("plant_sim", (
     WRENCH_TOPIC,
     THRUSTER_COMMAND_TOPIC,
     APPLIED_WRENCH_TOPIC,
-), relations=(_lockstep_needs_the_clock, _thrusters_need_a_vehicle_with_them))
+), relations=(_lockstep_needs_the_clock, _thrusters_need_a_vehicle_with_them,
+               path_source_rule))
 
 
 def scenario(values: dict) -> Scenario:
@@ -147,6 +150,7 @@ def scenario(values: dict) -> Scenario:
                     thrusters=values["thrusters"],
                     thruster_failures=thruster_failures(values["thruster_failures"]),
                     path_scale=values["path_scale"], path_speed_mps=values["path_speed_mps"],
+                    waypoints_file=values["waypoints_file"],
                     initial_offset=tuple(values["initial_offset"]),
                     current=CurrentParams(tuple(values["current_mean_mps"]),
                                           tuple(values["current_sigma_mps"]),

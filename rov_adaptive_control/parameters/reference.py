@@ -1,6 +1,8 @@
 """The parameters of reference_path (ros/nodes/reference.py)."""
 from rov_adaptive_control.parameters.common import (H_S, PATH, PATH_SCALE, PATH_SPEED,
-                                                    PATH_TOPIC, REFERENCE_TOPIC, WINDOW_TOPIC)
+                                                    PATH_TOPIC, REFERENCE_TOPIC,
+                                                    WAYPOINTS_FILE, WINDOW_TOPIC,
+                                                    path_source_rule)
 from rov_adaptive_control.parameters.declaration import (DOUBLE, INTEGER, NodeParameters,
                                                          ParameterDeclaration)
 from rov_adaptive_control.sim.reference.waypoints import WaypointParams
@@ -13,6 +15,7 @@ REFERENCE_PATH = NodeParameters("reference_path", (
     PATH,
     PATH_SCALE,
     PATH_SPEED,
+    WAYPOINTS_FILE,
     H_S,
     P("window_samples", INTEGER, 10, "samples per reference window (t_n ... t_(n+k-1)); at "
       "least 3: odometry n finds t_n and t_(n+1) in the window of t_(n-1) (in real time "
@@ -28,4 +31,4 @@ REFERENCE_PATH = NodeParameters("reference_path", (
     P("accel_max_mps2", DOUBLE, WAYPOINTS.accel_max_mps2, "acceleration limit of a path "
       "received on ~/path and of the stop of ~/hold", unit="m/s^2", bounds=(1e-3, 100.0),
       live=True),
-))
+), relations=(path_source_rule,))

@@ -40,7 +40,8 @@ import sys
 import time
 from pathlib import Path
 
-from rov_adaptive_control.parameters.common import H_S, PATH, PATH_SCALE, PATH_SPEED, VEHICLE
+from rov_adaptive_control.parameters.common import (H_S, PATH, PATH_SCALE, PATH_SPEED, VEHICLE,
+                                                    WAYPOINTS_FILE, path_source_rule)
 from rov_adaptive_control.parameters.controller import ADAPTIVE_CONTROLLER
 from rov_adaptive_control.parameters.declaration import value_text
 from rov_adaptive_control.parameters.fault_relay import FAULT_RELAY
@@ -73,6 +74,7 @@ MISSION_FLAGS = (
     Flag(PATH, "--path"),
     Flag(PATH_SCALE, "--path-scale"),
     Flag(PATH_SPEED, "--path-speed"),
+    Flag(WAYPOINTS_FILE, "--waypoints", metavar="FILE"),
     Flag(H_S, "--h"),
     Flag(PLANT_SIM["duration_s"], "--duration"),
     Flag(PLANT_SIM["mode"], "--mode"),
@@ -188,6 +190,7 @@ def parse_args(argv=None) -> argparse.Namespace:
     args = ap.parse_args(argv)
     try:
         args.values = flag_values(MISSION_FLAGS, args)
+        path_source_rule(args.values)
         for option, value, declaration in (
                 ("--fault-relay", args.fault_relay, FAULT_RELAY["seed"]),
                 ("--record", args.record, MCAP_RECORDER["output"]),

@@ -94,6 +94,15 @@ ROS_TYPES = {BOOL: Parameter.Type.BOOL, INTEGER: Parameter.Type.INTEGER,
 REFUSED = "refused, nothing changed"
 
 
+# A node whose parameters are refused at start exits with this (as a bad command line).
+EXIT_REFUSED_AT_START = 2
+
+
+class RefusedAtStart(ValueError):
+    """A parameter value (or a combination) the declarations refuse when the node starts:
+    run_node prints it in one line and exits EXIT_REFUSED_AT_START."""
+
+
 class RunEnded(Exception):
     """Raised by a node's callback to end its process with `exit_code` (no traceback): the
     node has logged `message` and published its last diagnostic."""
@@ -123,8 +132,9 @@ def descriptor(declaration, locked: bool = False) -> ParameterDescriptor:
 
 def declare_parameters(node, parameters, *, check_sets: bool = True) -> dict:
     """Declare every parameter of `parameters` (a NodeParameters) on node, in order, and
-    return their values by name, validated by the declarations and the relations (ValueError
-    naming the parameter and the value: the node does not start). A declaration with
+    return their values by name, validated by the declarations and the relations
+    (RefusedAtStart, a ValueError naming the parameter and the value: the node does not
+    start). A declaration with
     locked_by is read-only when that switch (declared before it) is true.
 
     check_sets: add the on-set callback that refuses a set the declarations refuse. A node
@@ -136,7 +146,10 @@ def declare_parameters(node, parameters, *, check_sets: bool = True) -> dict:
         default = ROS_TYPES[declaration.kind] if declaration.default is None \
             else declaration.default
         node.declare_parameter(declaration.name, default, descriptor(declaration, locked))
-    values = parameters.validate(current_values(node, parameters))
+    try:
+        values = parameters.validate(current_values(node, parameters))
+    except ValueError as exc:
+        raise RefusedAtStart(str(exc)) from None
     if check_sets:
         def on_set(params):
             reason = refusal(parameters, params, current_values(node, parameters))
@@ -186,7 +199,9 @@ def run_node(node_class, args=None, kernels: bool = False) -> None:
     A node rov-mission started ends with it (ros/launcher.py:die_with_parent).
     kernels : the node runs the core's numba kernels in its loop (the plant, the reference,
     the controller): they are loaded before the node starts (sim/warm_up.py), not mid-run.
-    A callback that raises RunEnded ends the process with its exit code, without traceback.
+    A callback that raises RunEnded ends the process with its exit code, without traceback;
+    parameters refused at start (RefusedAtStart) end it with one line on stderr and exit
+    EXIT_REFUSED_AT_START.
     Before rclpy starts: the DDS profile (ros/transport.py: loopback only unless the user
     chose otherwise); before the node (its DDS participant and threads): the scheduling
     asked for (ros/scheduling.py); the participant's shared-memory files are made 0600.
@@ -209,6 +224,10 @@ def run_node(node_class, args=None, kernels: bool = False) -> None:
         with transport.restricted_shared_memory():
             node = node_class()
         executor = LeanExecutor()       # its guard condition needs a valid context too
+    except RefusedAtStart as exc:       # one line, no traceback: nothing started
+        print(f"{node_class.__name__}: refused at start: {exc}", file=sys.stderr, flush=True)
+        rclpy.try_shutdown()
+        sys.exit(EXIT_REFUSED_AT_START)
     except BaseException as exc:
         if not _signalled(exc):
             raise

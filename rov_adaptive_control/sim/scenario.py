@@ -11,7 +11,7 @@ from rov_adaptive_control.model.vehicle import NoiseParams, PlantParams
 from rov_adaptive_control.model.vehicle_file import DEFAULT_VEHICLE, load_vehicle
 from rov_adaptive_control.sim.current import CurrentParams
 from rov_adaptive_control.sim.plant import PlantSimulator
-from rov_adaptive_control.sim.reference import ReferencePath, make_path
+from rov_adaptive_control.sim.reference import ReferencePath, check_path_source, make_path
 
 # Steady-state window: from this long after the last mass event (docs/equations.md, Metrics).
 STEADY_STATE_DELAY_S = 50.0
@@ -30,7 +30,8 @@ class Scenario:
     file with thrusters); thruster_failures : ((name, t_s), ...) a thruster's force is zero
     from t_s on (with thrusters).
     path_scale, path_speed_mps : the path's size factor and speed (m/s; None: the path's
-    own), sim.reference.make_path; scenario_path makes the path.
+    own), sim.reference.make_path; scenario_path makes the path. waypoints_file : the YAML
+    waypoints file of path "waypoints" (sim/reference/waypoints.py), "" for the others.
     current : the ocean current (sim.current; default none); the controller is not told.
     attitude : "euler", "quaternion" or None (the vehicle's default_attitude), as
     PlantSimulator takes it.
@@ -52,8 +53,10 @@ class Scenario:
     attitude: str = None
     path_scale: float = 1.0
     path_speed_mps: float = None
+    waypoints_file: str = ""
 
     def validate(self) -> None:
+        check_path_source(self.path, self.waypoints_file)
         description = load_vehicle(self.vehicle)  # a bad or unknown file: ValueError
         if self.thrusters and description.thrusters is None:
             raise ValueError(f"Scenario.thrusters needs a vehicle with thrusters; "
@@ -88,7 +91,8 @@ def plant_params(scenario: Scenario, path) -> PlantParams:
 
 def scenario_path(scenario: Scenario) -> ReferencePath:
     """The scenario's reference path, scaled and timed (make_path's scale and speed_mps)."""
-    return make_path(scenario.path, scenario.path_scale, scenario.path_speed_mps)
+    return make_path(scenario.path, scenario.path_scale, scenario.path_speed_mps,
+                     scenario.waypoints_file)
 
 
 def plant_simulator(scenario: Scenario, path) -> PlantSimulator:

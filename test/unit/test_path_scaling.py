@@ -7,14 +7,14 @@ import pytest
 
 from rov_adaptive_control.parameters.plant import PLANT_SIM, scenario as plant_scenario
 from rov_adaptive_control.parameters.reference import REFERENCE_PATH
-from rov_adaptive_control.sim.reference import (PATH_NAMES, SMALL_VEHICLE_SCALE,
+from rov_adaptive_control.sim.reference import (BUILT_IN_PATHS, SMALL_VEHICLE_SCALE,
                                                 SMALL_VEHICLE_SPEED_MPS, make_path)
 from rov_adaptive_control.sim.scenario import Scenario, scenario_path
 
 TIMES_S = np.linspace(0.0, 400.0, 801)
 
 
-@pytest.mark.parametrize("name", PATH_NAMES)
+@pytest.mark.parametrize("name", BUILT_IN_PATHS)
 def test_unscaled_path_is_the_path_itself(name):
     assert make_path(name, 1.0, None).params is not None
     assert make_path(name, 1.0, None).params == make_path(name).params
@@ -22,7 +22,7 @@ def test_unscaled_path_is_the_path_itself(name):
     np.testing.assert_array_equal(a.eta_r, b.eta_r)
 
 
-@pytest.mark.parametrize("name", PATH_NAMES)
+@pytest.mark.parametrize("name", BUILT_IN_PATHS)
 def test_scaling_size_and_speed_together_is_a_similarity(name):
     """Lengths and speed both times k: the same motion, k times smaller: position k times
     the original's at every t, the same attitude, the same event times."""

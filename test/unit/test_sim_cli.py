@@ -105,3 +105,49 @@ def test_plot_of_a_killed_recording_says_to_recover_it(tmp_path):
                                timeout=120)
     assert recovered.returncode == 0 and "1 messages on 1 topics" in recovered.stdout
     bag.close()
+
+
+WAYPOINTS_YAML = ("speed_max_mps: 0.5\naccel_max_mps2: 0.2\nwaypoints:\n  - [0.0, 0.0, 2.0, 0.0]\n"
+                  "  - [2.0, 0.0, 2.0, 0.0]\n  - [2.0, 1.0, 2.5, 0.5]\n")
+
+
+def test_run_and_compare_follow_a_waypoints_file_to_its_last_waypoint(tmp_path):
+    waypoints = tmp_path / "route.yaml"
+    waypoints.write_text(WAYPOINTS_YAML)
+    out = tmp_path / "run"
+    assert main(["run", "--path", "waypoints", "--waypoints", str(waypoints), "--duration",
+                 "30", "--out", str(out), "--quiet"]) == 0
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["path"] == "waypoints" and metrics["bounded"] is True
+    series = read_timeseries(out / "timeseries.csv")
+    # the reference starts at the first waypoint and holds the last one at the end
+    assert [series[f"{n}_ref"][0] for n in ("x_m", "y_m", "z_m")] == [0.0, 0.0, 2.0]
+    assert [series[f"{n}_ref"][-1] for n in ("x_m", "y_m", "z_m", "psi_rad")] == \
+        [2.0, 1.0, 2.5, 0.5]
+    assert metrics["max_pos_m"] < 0.05
+    cmp_out = tmp_path / "cmp"
+    assert main(["compare", "--path", "waypoints", "--waypoints", str(waypoints),
+                 "--duration", "2", "--out", str(cmp_out), "--quiet"]) == 0
+    assert "on waypoints" in (cmp_out / "comparison.md").read_text()
+
+
+@pytest.mark.parametrize("text, path, message", [
+    ("waypoints:\n  - [0, 0, 0]\n", "waypoints",
+     "--waypoints: waypoints_file = '{f}': waypoint 0 must be 4"),
+    ("waypoints: [\n", "waypoints", "--waypoints: waypoints_file = '{f}': not YAML at line 2"),
+    (None, "waypoints", "--waypoints: waypoints_file = '{f}': cannot read the waypoints file"),
+    (WAYPOINTS_YAML, "helix", "waypoints_file = '{f}' needs path = 'waypoints'"),
+    ("", "waypoints", "path = 'waypoints' needs a waypoints file"),
+])
+def test_a_bad_waypoints_choice_is_refused_in_one_line_and_nothing_runs(
+        tmp_path, capsys, text, path, message):
+    f = tmp_path / "route.yaml"
+    if text:
+        f.write_text(text)
+    out = tmp_path / "run"
+    argv = ["run", "--path", path, "--duration", "1", "--out", str(out), "--quiet"]
+    argv += ["--waypoints", str(f)] if text != "" else []
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("rov-sim: " + message.format(f=f)) and err.count("\n") == 1, err
+    assert not out.exists()

@@ -109,3 +109,35 @@ def test_the_waypoints_file(tmp_path):
         bad.write_text(text)
         with pytest.raises(ValueError, match=message):
             load_waypoints(bad)
+
+
+def test_a_file_that_is_not_yaml_or_whose_waypoints_are_no_list_is_refused_in_one_line(
+        tmp_path):
+    for text, message in (("waypoints: [\n", r"not YAML at line 2, column 1: "),
+                          ("waypoints: 5\n", "waypoints must be a list"),
+                          ("speed_max_mps: fast\nwaypoints: [[0, 0, 0, 0]]\n",
+                           "speed_max_mps must be finite and > 0, got 'fast'")):
+        bad = tmp_path / "bad.yaml"
+        bad.write_text(text)
+        with pytest.raises(ValueError, match=message) as error:
+            load_waypoints(bad)
+        assert "\n" not in str(error.value) and str(error.value).startswith(f"{bad}: ")
+
+
+def test_make_path_of_a_file_scales_positions_and_sets_the_speed_limit(tmp_path):
+    from rov_adaptive_control.sim.reference import make_path
+
+    f = tmp_path / "w.yaml"
+    f.write_text("waypoints:\n  - [0, 0, 2, 0]\n  - [8, 0, 2, 1.0]\n")
+    plain = make_path("waypoints", waypoints_file=str(f))
+    assert plain.sample(1e6).eta_r.tolist() == [8.0, 0.0, 2.0, 0.0, 0.0, 1.0]
+    scaled = make_path("waypoints", 0.5, 0.2, waypoints_file=str(f))
+    assert scaled.sample(1e6).eta_r.tolist() == [4.0, 0.0, 1.0, 0.0, 0.0, 1.0]
+    assert scaled.params.speed_max_mps == 0.2
+    t = np.linspace(0.0, scaled.duration_s, 2001)
+    speed = np.linalg.norm(scaled.sample_many(t).eta_r_dot[:, :3], axis=1)
+    assert speed.max() <= 0.2 + 1e-12
+    for name, file, message in (("waypoints", "", "needs a waypoints file"),
+                                ("helix", str(f), "needs path = 'waypoints'")):
+        with pytest.raises(ValueError, match=message):
+            make_path(name, waypoints_file=file)

@@ -67,7 +67,8 @@ class ReferenceNode(Node):
         p = declare_parameters(self, REFERENCE_PATH)
         self.h_s = p["h_s"]
         self.window_samples = p["window_samples"]
-        self.path = make_path(p["path"], p["path_scale"], p["path_speed_mps"])
+        self.path = make_path(p["path"], p["path_scale"], p["path_speed_mps"],
+                              p["waypoints_file"])
         self._cache = {}
         self._point_cache = {}          # n -> (Transform, Twist) shared by overlapping windows
         self.published = 0

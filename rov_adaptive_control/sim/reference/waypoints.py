@@ -12,7 +12,7 @@ within angular_speed_max_radps and angular_accel_max_radps2, so eta_r_dot is con
 eta_r's second derivative bounded: the deadbeat law's wrench follows an acceleration, not a
 step of the velocity. After the last waypoint the pose is held there (eta_r_dot = 0).
 
-File format (`load_waypoints`), YAML:
+File format (`load_waypoints`; documented in docs/nodes.md, "Waypoints file"), YAML:
 
     speed_max_mps: 0.5            # optional, defaults of WaypointParams
     accel_max_mps2: 0.1
@@ -163,15 +163,21 @@ def load_waypoints(path) -> WaypointParams:
         try:
             data = yaml.safe_load(f)
         except yaml.YAMLError as exc:
-            raise ValueError(f"{path}: not YAML: {exc}") from None
+            mark = getattr(exc, "problem_mark", None)
+            where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+            what = getattr(exc, "problem", None) or type(exc).__name__
+            raise ValueError(f"{path}: not YAML{where}: {what}") from None
     if not isinstance(data, dict) or "waypoints" not in data:
         raise ValueError(f"{path}: a mapping with 'waypoints' expected")
     unknown = sorted(set(data) - set(WAYPOINT_KEYS))
     if unknown:
         raise ValueError(f"{path}: unknown keys {unknown}; valid: {', '.join(WAYPOINT_KEYS)}")
-    params = WaypointParams(**{k: (tuple(tuple(w) if isinstance(w, list) else w
-                                         for w in v) if k == "waypoints" else v)
-                               for k, v in data.items()})
+    rows = data["waypoints"]
+    if not isinstance(rows, list):
+        raise ValueError(f"{path}: waypoints must be a list of [x, y, z, psi] or [x, y, z, "
+                         f"phi, theta, psi] rows, got {rows!r}")
+    values = dict(data, waypoints=tuple(tuple(w) if isinstance(w, list) else w for w in rows))
+    params = WaypointParams(**values)
     try:
         params.validate()
     except ValueError as exc:
