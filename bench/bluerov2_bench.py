@@ -19,12 +19,13 @@ import json
 import os
 import platform
 import sys
+import time
 
 import numpy as np
 
 from rov_adaptive_control import compilation
-from rov_adaptive_control.control.config import ControllerConfig
-from rov_adaptive_control.model.vehicle_file import load_vehicle
+from rov_adaptive_control.cli.sim import vehicle_limits
+from rov_adaptive_control.parameters.controller import ADAPTIVE_CONTROLLER, controller_config
 from rov_adaptive_control.sim.closed_loop import simulate
 from rov_adaptive_control.sim.current import CurrentParams
 from rov_adaptive_control.sim.reference import SMALL_VEHICLE_SCALE, SMALL_VEHICLE_SPEED_MPS
@@ -48,15 +49,26 @@ def case_figures(design: str, case: dict, duration_s: float, repeats: int) -> di
     scenario = Scenario(vehicle=VEHICLE, path_scale=SMALL_VEHICLE_SCALE,
                         path_speed_mps=SMALL_VEHICLE_SPEED_MPS, duration_s=duration_s,
                         **case)
-    config = ControllerConfig(design, M_lower=tuple(load_vehicle(VEHICLE).M_lower))
-    simulate(Scenario(vehicle=VEHICLE, duration_s=1.0, **case), config.build(scenario.h_s))
-    factors, bounded = [], []
+    config = controller_config(dict(ADAPTIVE_CONTROLLER.defaults(), design=design,
+                                    vehicle=VEHICLE))
+    limits = vehicle_limits(VEHICLE, {})
+    simulate(Scenario(vehicle=VEHICLE, duration_s=1.0, **case), config.build(scenario.h_s),
+             limits=limits)
+    factors, cpu_factors, bounded = [], [], []
     for _ in range(repeats):
-        metrics = simulate(scenario, config.build(scenario.h_s)).metrics
+        cpu_start = time.thread_time()
+        metrics = simulate(scenario, config.build(scenario.h_s), limits=limits).metrics
+        cpu_s = time.thread_time() - cpu_start
         factors.append(metrics["real_time_factor"])
+        cpu_factors.append(metrics["steps"] * scenario.h_s / cpu_s)
         bounded.append(metrics["bounded"])
-    return {"real_time_factor": spread(factors), "bounded": all(bounded),
-            "steps": metrics["steps"], "rms_pos_m": metrics["rms_pos_m"]}
+    figures = {"real_time_factor": spread(factors), "cpu_time_factor": spread(cpu_factors),
+               "bounded": all(bounded), "steps": metrics["steps"],
+               "rms_pos_m": metrics["rms_pos_m"], "max_pos_m": metrics["max_pos_m"]}
+    if "thruster_saturated_samples" in metrics:
+        figures["thruster_saturated_fraction"] = \
+            metrics["thruster_saturated_samples"] / metrics["steps"]
+    return figures
 
 
 def main() -> None:

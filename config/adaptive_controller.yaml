@@ -20,7 +20,7 @@
     sample_source: grid
     # timer mode: the oldest odometry a tick takes (its stamp against the node's clock); older: the tick is stale (counted, no step) [s]; [0.0001, 10]; read-only
     max_odometry_age_s: 0.1
-    # diagonal of K_p; unset = I/h [1/s]; [0, 1000000000] each; 6 elements; DAC: max < 2/h (42); refused while lock_gains is true
+    # diagonal of K_p; unset = the vehicle file's controller.K_p, else I/h [1/s]; [0, 1000000000] each; 6 elements; DAC: max < 2/h (42); refused while lock_gains is true
     # K_p: unset
     # diagonal of K_v; unset = M_lower/h [N s/m (x3), N m s/rad (x3)]; [0, 1000000000] each; 6 elements; DAC: (2/h) M_lower - K_v > 0 (43); refused while lock_gains is true
     # K_v: unset

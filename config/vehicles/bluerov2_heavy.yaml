@@ -57,6 +57,12 @@ controller:
   # rounded down: a lower bound with room for the model's error (the paper's M_lower is
   # 0.29-0.75 of its M); docs/vehicles.md, 'M_lower and tau_max'.
   M_lower: [9.9, 10.3, 16.0, 0.22, 0.18, 0.29]
+  # K_p = 4 1/s (a 0.25 s pose loop), not the law's I/h (20 1/s at h = 0.05 s): the T200s
+  # follow their command with a 0.076 s lag (1.5 h), and with I/h, whose pose loop is deadbeat
+  # (one sample), the loop with that lag oscillates into the thrust limits and diverges
+  # within 7-21 s; 4 1/s keeps it well clear of that (10 1/s diverged once in our runs).
+  # docs/vehicles.md, 'Gains for a new vehicle'.
+  K_p: [4.0, 4.0, 4.0, 4.0, 4.0, 4.0]
 
 # Positions: [Wu] Table 4.2 (m, from the body origin, FRD). Directions: [vB] Table A1 (the
 # horizontal thrusters at 45 deg, (1, -1, 0)/sqrt(2) turned by 0, pi/2, 3 pi/2, pi about z;

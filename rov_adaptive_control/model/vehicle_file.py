@@ -103,7 +103,8 @@ class VehicleDescription:
 
     vehicle : the plant's VehicleParams. payload_events : PayloadEvent, in file order.
     thrusters : ThrusterSet, or None (the wrench acts as commanded). M_lower : (6,) the
-    controller's default lower bound of M's diagonal, kg and kg m^2.
+    controller's default lower bound of M's diagonal, kg and kg m^2. K_p : (6,) the
+    controller's default diagonal of K_p, 1/s, or None (the law's I/h).
     """
     name: str
     source: str
@@ -111,6 +112,7 @@ class VehicleDescription:
     payload_events: tuple
     thrusters: ThrusterSet
     M_lower: tuple
+    K_p: tuple = None
 
     def mass_events(self, path_event_times_s) -> tuple:
         """The MassEvents of the payload events, path events at path_event_times_s (s);
@@ -252,7 +254,7 @@ class _Checker:
             self.dissipative(D_l, D_q)
         events = self.payload_events(top.get("payload_events", []), M_b, M_a)
         thrusters = self.thrusters(top.get("thrusters"))
-        M_lower = self.controller(top.get("controller"))
+        M_lower, K_p = self.controller(top.get("controller"))
         if self.errors or None in (g, buoyancy):
             return None
         vehicle = VehicleParams(
@@ -266,7 +268,7 @@ class _Checker:
         except ValueError as exc:
             self.fail("(vehicle)", str(exc))
             return None
-        return VehicleDescription(name, source, vehicle, events, thrusters, M_lower)
+        return VehicleDescription(name, source, vehicle, events, thrusters, M_lower, K_p)
 
     def rigid_body(self, node):
         node = self.keys(node, "rigid_body", ("mass_kg", "inertia_kgm2"),
@@ -513,12 +515,16 @@ class _Checker:
         return ThrusterSet(tuple(out)) if len(out) == len(node) else None
 
     def controller(self, node):
-        node = self.keys(node, "controller", ("M_lower",))
+        """(M_lower (6,), K_p (6,) or None): the controller's defaults (docs/vehicles.md)."""
+        node = self.keys(node, "controller", ("M_lower",), ("K_p",))
         if node is None:
-            return None
+            return None, None
         M_lower = self.vector(node.get("M_lower"), "controller.M_lower", 6,
                               lambda a: np.all(a > 0.0), "> 0 (positive definite)")
-        return None if M_lower is None else tuple(float(v) for v in M_lower)
+        K_p = self.vector(node["K_p"], "controller.K_p", 6, lambda a: np.all(a >= 0.0),
+                          ">= 0 (1/s)") if "K_p" in node else None
+        return (None if M_lower is None else _floats(M_lower),
+                None if K_p is None else _floats(K_p))
 
 
 def _floats(values) -> tuple:

@@ -120,7 +120,8 @@ ADAPTIVE_CONTROLLER = NodeParameters("adaptive_controller", (
     P("max_odometry_age_s", DOUBLE, 0.1, "timer mode: the oldest odometry a tick takes (its "
       "stamp against the node's clock); older: the tick is stale (counted, no step)",
       unit="s", bounds=(1e-4, 10.0)),
-    _gain(P("K_p", DOUBLE_ARRAY, CONFIG.K_p, "diagonal of K_p; unset = I/h", unit="1/s",
+    _gain(P("K_p", DOUBLE_ARRAY, CONFIG.K_p, "diagonal of K_p; unset = the vehicle file's "
+            "controller.K_p, else I/h", unit="1/s",
             bounds=(0.0, GAIN_MAX), lengths=(6,), live=True, rule="DAC: max < 2/h (42)")),
     _gain(P("K_v", DOUBLE_ARRAY, CONFIG.K_v, "diagonal of K_v; unset = M_lower/h",
             unit="N s/m (x3), N m s/rad (x3)", bounds=(0.0, GAIN_MAX), lengths=(6,),
@@ -206,14 +207,17 @@ def controller_config(values: dict) -> ControllerConfig:
     """The ControllerConfig that adaptive_controller's values (by name; the law parameters
     and enforce_sampling_conditions) describe; rov-sim makes its own with it too.
     projection_bound 0 is no projection; one gamma is Gamma_i = gamma I for every block;
-    M_lower unset is the vehicle file's (values["vehicle"])."""
+    M_lower unset is the vehicle file's (values["vehicle"]), and so is K_p unset where the
+    file gives controller.K_p."""
     gamma = list(values["gamma"])
-    M_lower = values["M_lower"]
-    if M_lower is None:
-        M_lower = load_vehicle(values["vehicle"]).M_lower
+    M_lower, K_p = values["M_lower"], values["K_p"]
+    if M_lower is None or K_p is None:
+        description = load_vehicle(values["vehicle"])
+        M_lower = description.M_lower if M_lower is None else M_lower
+        K_p = description.K_p if K_p is None else K_p
     bound = values["projection_bound"]
     return ControllerConfig(
-        design=values["design"], K_p=_diagonal(values["K_p"]), K_v=_diagonal(values["K_v"]),
+        design=values["design"], K_p=_diagonal(K_p), K_v=_diagonal(values["K_v"]),
         M_lower=tuple(M_lower), gamma=gamma[0] if len(gamma) == 1 else gamma,
         tau2_rule=values["tau2_rule"],
         enforce_sampling_conditions=values["enforce_sampling_conditions"],

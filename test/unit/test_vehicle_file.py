@@ -175,6 +175,8 @@ BAD_FIELDS = [
     ((("thrusters", 1, "name"), "T1"), "thrusters[1].name", "unique"),
     ((("thrusters", 0, "thrust"), 3.0), "thrusters[0].thrust", "unknown key"),
     ((("controller", "M_lower"), [1.0, 1, 1, 1, 1, 0]), "controller.M_lower", "> 0"),
+    ((("controller", "K_p"), [1.0, 1, 1, 1, 1, -1]), "controller.K_p", ">= 0"),
+    ((("controller", "K_p"), [1.0] * 5), "controller.K_p", "list of 6"),
     ((("attitude",), "rodrigues"), "attitude", "must be one of euler, quaternion"),
 ]
 
