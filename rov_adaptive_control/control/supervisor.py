@@ -19,15 +19,22 @@ Time rule (stamps against time, not only the grid): the caller's clock `now_ns` 
 time from /clock, or the node's system time) bounds what is taken. Odometry n and a
 reference window starting at n0 are refused ("future", counted) beyond the horizon: the
 sample of the latest clock plus one (in real time the plant publishes odometry n just before
-/clock t_n); without any clock, beyond MAX_PENDING samples after the last answer. The
-pending queue holds samples by index: only n in (last answer, horizon], at most MAX_PENDING
-of them (the oldest dropped), and a sample whose reference can no longer come (the newest
-window starts after it) is dropped as stale; a forged future stamp is refused at the door and cannot evict real
-samples, nor make them stale, nor carry a stop wrench stamped in the future, so arming works
-again as soon as real data flows. Motion rule: odometry whose position moved faster than
-max_speed_m_s from the previous sample's (|delta p| > max_speed_m_s k h over k samples, k up
-to input_timeout_samples + 1) is refused ("jump"): the next sample of a real vehicle is near
-its last (the stamp of a forged n + 1 cannot be told from the real one's).
+/clock t_n); without any clock, beyond MAX_PENDING samples after the last answer. Odometry
+up to EARLY_SAMPLES beyond a horizon of the supervisor's own /clock is not refused but held
+aside (counted `early`) until the clock reaches it, then taken as if it came then: /clock
+and odometry are two topics, and nothing orders them at the reader (a loaded controller
+takes odometry n+1 from its queue before /clock t_n, which the plant sent first); refusing
+it lost the sample, and four in a row tripped the failsafe. At most EARLY_SAMPLES are held
+(one per index, the first one offered), so a forged stamp reaches no further than that and
+evicts nothing. The pending queue holds samples by index: only n in (last answer, horizon],
+at most MAX_PENDING of them (the oldest dropped), and a sample whose reference can no longer
+come (the newest window starts after it) is dropped as stale; a forged future stamp is
+refused at the door and cannot evict real samples, nor make them stale, nor carry a stop
+wrench stamped in the future, so arming works again as soon as real data flows.
+Motion rule: odometry whose position moved faster than max_speed_m_s from the previous
+sample's (|delta p| > max_speed_m_s k h over k samples, k up to input_timeout_samples + 1)
+is refused ("jump"): the next sample of a real vehicle is near its last (the stamp of a
+forged n + 1 cannot be told from the real one's).
 
 Failsafe (latched): it trips when the odometry skips more than input_timeout_samples
 samples, when the newest reference window is older than reference_timeout_samples samples
@@ -92,6 +99,9 @@ TAU2_BRANCHES = ("root", "real_part", "vertex", "none")
 # Odometry samples kept (by index) while they wait for their reference; also the look-ahead
 # past the last answer when no clock bounds the stamps.
 MAX_PENDING = 100
+# Odometry up to this many samples beyond the horizon of the latest /clock is held until the
+# clock reaches it (a reader takes /clock and odometry in no set order), not refused.
+EARLY_SAMPLES = 1
 # A repeat of the last answered sample is answered at most once per this many periods h of
 # wall time (the lock-step plant re-publishes a sample every republish_period_s, 1 s).
 REPEAT_PERIOD_SAMPLES = 1
@@ -180,7 +190,7 @@ class Supervisor:
         self.counters = dict(samples=0, repeats=0, stale=0, law_errors=0, gaps=0,
                              saturated=0, overruns=0, failsafe_trips=0, failsafe_answers=0,
                              arms=0, arm_refusals=0, disarms=0, clock_jumps=0,
-                             stale_windows=0, rejoins=0,
+                             stale_windows=0, rejoins=0, early=0,
                              **{f"refused_{k}": 0 for k in REFUSAL_KINDS})
         self.branch_counts = dict.fromkeys(TAU2_BRANCHES, 0)
         self.failsafe = None            # the reason (str) while latched; None = armed
@@ -190,6 +200,7 @@ class Supervisor:
         self._window_wall_s = None
         self._window_clock_ns = None    # ... on the clock (wait_for_clock)
         self._odom = {}                 # n -> (eta_m, nu_m) waiting for references
+        self._early = {}                # n -> (eta_m, nu_m, wall_s) waiting for the clock
         self._odom_wall_s = None        # when the oldest waiting odometry started to wait
         self._odom_clock_ns = None      # ... on the clock (wait_for_clock)
         self._last_answer = None        # (n, tau) of the last answer (repeats get it again)
@@ -305,7 +316,10 @@ class Supervisor:
             return []
         horizon = self.horizon(now_ns)
         if horizon is not None and n > horizon:
-            self._refuse_future("odometry", n, horizon)
+            if self._early_allowed(n, horizon, now_ns):
+                self._hold_early(n, eta_m, nu_m, wall_s)
+            else:
+                self._refuse_future("odometry", n, horizon)
             return []
         bad = self._out_of_range(eta_m[:3], nu_m, "odometry") or self._jumped(n, eta_m[:3])
         if bad:
@@ -340,9 +354,36 @@ class Supervisor:
             return False
         horizon = self.horizon(now_ns)
         if horizon is not None and n > horizon:
-            self._refuse_future("odometry", n, horizon)
-            return False
+            if not self._early_allowed(n, horizon, now_ns):
+                self._refuse_future("odometry", n, horizon)
+                return False
+            if n in self._early:
+                self.counters["repeats"] += 1
+                return False
         return True
+
+    def _early_allowed(self, n: int, horizon: int, now_ns: Optional[int]) -> bool:
+        """Whether odometry n beyond the horizon is held for the clock: the horizon is the
+        supervisor's latest /clock's (not a caller's clock) and n within EARLY_SAMPLES of it."""
+        return now_ns is None and self.clock_ns is not None and n <= horizon + EARLY_SAMPLES
+
+    def _hold_early(self, n: int, eta_m, nu_m, wall_s: float) -> None:
+        """Keep odometry n until the clock reaches it (the first one offered for n)."""
+        if n in self._early:
+            self.counters["repeats"] += 1
+            return
+        self.counters["early"] += 1
+        self._early[n] = (eta_m, nu_m, wall_s)
+
+    def _take_early(self) -> list:
+        """Offer the held odometry that the latest clock now reaches, in order of n, as if it
+        came now (every input rule applies then); the answers it completes."""
+        horizon = self.horizon()
+        answers = []
+        for n in sorted(k for k in self._early if k <= horizon):
+            eta_m, nu_m, wall_s = self._early.pop(n)
+            answers += self.offer_odometry(n, eta_m, nu_m, wall_s)
+        return answers
 
     def _repeat(self, last, wall_s: float) -> list:
         """The cached answer of the last sample again, at most once per repeat period."""
@@ -386,14 +427,16 @@ class Supervisor:
 
     def clock(self, ns: int, wall_s: float) -> list:
         """The newest clock (simulated time, ns). The first one lets waiting samples be
-        answered (returned); a backward jump (a restarted plant, a looped bag) restarts the
-        law from its initial estimates, forgets every sample and trips the failsafe."""
+        answered, each one the odometry held for it (the answers returned); a backward jump
+        (a restarted plant, a looped bag) restarts the law from its initial estimates,
+        forgets every sample and trips the failsafe."""
         if self.clock_ns is not None and ns < self.clock_ns:
             old = self.clock_ns
             self.counters["clock_jumps"] += 1
             self._law.reset()
             self._refs.clear()
             self._odom.clear()
+            self._early.clear()
             self._window_n = None
             self._last_answer = None
             self._last_stepped = None
@@ -408,7 +451,10 @@ class Supervisor:
         if first or ns != self.clock_ns:
             self._clock_wall_s = wall_s
         self.clock_ns = ns
-        return self._answer_waiting(wall_s) if first else []
+        answers = self._answer_waiting(wall_s) if first else []
+        if self._early:
+            answers += self._take_early()
+        return answers
 
     # --- the sample rule --------------------------------------------------------------------
     def _answer_waiting(self, wall_s: float) -> list:

@@ -99,9 +99,14 @@ def test_a_forged_odometry_ahead_of_the_clock_or_jumping_is_refused(clocked, inb
     for k in range(3):
         forged = eta_m + np.array([5.0, 0.0, 0.0, 0.0, 0.0, 0.0])
         pub.publish(rc.state_to_odometry(rc.sample_stamp(n + k, H), forged, nu_m))
+    # n jumps; n+1, one beyond the horizon, is held for the clock; n+2 is beyond that
     wait_counter(inbox, controller, "refused_jump", 1)
-    wait_counter(inbox, controller, "refused_future", 2)
+    wait_counter(inbox, controller, "refused_future", 1)
+    wait_counter(inbox, controller, "early", 1)
     steps_equal_the_core_law(driver, 5, law)   # the law never saw it
+    # the held one met the motion rule when the clock reached it
+    assert controller.counters["refused_jump"] == 2
+    assert controller.counters["refused_future"] == 1
     assert controller.failsafe is None and controller.counters["saturated"] == 0
 
 

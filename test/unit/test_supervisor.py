@@ -15,8 +15,8 @@ import yaml
 from rov_adaptive_control.control.config import ControllerConfig
 from rov_adaptive_control.control.safety_limits import SafetyLimits
 from rov_adaptive_control.control.supervisor import (
-    CONTROL, DISARMED, ERROR, ESTIMATE_WARN_NORM, FAILSAFE, MAX_PENDING, OK, REPEAT, STOP,
-    WARN, Supervisor)
+    CONTROL, DISARMED, EARLY_SAMPLES, ERROR, ESTIMATE_WARN_NORM, FAILSAFE, MAX_PENDING, OK,
+    REPEAT, STOP, WARN, Supervisor)
 from rov_adaptive_control.model.kinematics import GimbalLockError, pose_error
 from rov_adaptive_control.sim.closed_loop import simulate
 from rov_adaptive_control.sim.reference import make_path
@@ -203,12 +203,44 @@ def clocked(n_clock, **limits):
 def test_odometry_beyond_the_clock_plus_one_sample_is_refused_and_counted():
     sup, _ = clocked(10)
     assert sup.horizon() == 11
-    assert sup.offer_odometry(12, ETA, NU, 0.0) == []
+    assert sup.offer_odometry(11 + EARLY_SAMPLES + 1, ETA, NU, 0.0) == []
     assert sup.counters["refused_future"] == 1 and sup.law.steps[-1] == 10
+    assert sup.counters["early"] == 0
     # the caller's own clock, when given, bounds it instead (system time, no /clock)
     assert sup.horizon(int(20 * H * 1e9)) == 21
     assert sup.offer_references(window(11), 11, 0.0) == []
     assert [a.n for a in sup.offer_odometry(11, ETA, NU, 0.0)] == [11]      # at the horizon
+
+
+def test_odometry_taken_before_its_clock_is_held_until_the_clock_reaches_it():
+    """A loaded controller's executor takes odometry n+1 before /clock t_n, which the plant
+    sent first: bench/dds_bench.py --load 2 lost it as "future", then each next sample the
+    same way (its wrench missing, the next /clock came with the next odometry), and four in
+    a row tripped the failsafe (5 of 5 runs)."""
+    sup, events = clocked(10)
+    sup.offer_references(window(11), 11, 0.0)
+    assert sup.odometry_wanted(12, 0.0)
+    assert sup.offer_odometry(12, ETA, NU, 0.01) == []                  # horizon 11 + 1
+    assert sup.counters["early"] == 1 and sup.counters["refused_future"] == 0
+    assert not sup.odometry_wanted(12, 0.0)                            # held already
+    assert sup.offer_odometry(12, ETA + 1.0, NU, 0.0) == []             # the first one stays
+    assert sup.counters["repeats"] == 2
+    assert [a.n for a in sup.offer_odometry(11, ETA, NU, 0.0)] == [11]
+    answer, = sup.clock(int(round(11 * H * 1e9)), 0.02)               # the clock reaches 12
+    assert (answer.n, answer.kind) == (12, CONTROL) and sup.law.steps[-2:] == [11, 12]
+    assert sup.counters["gaps"] == 0 and sup.failsafe is None and not events
+    # held against the supervisor's clock only: a caller's clock refuses beyond its horizon
+    assert sup.offer_odometry(14, ETA, NU, 0.0, now_ns=int(round(12 * H * 1e9))) == []
+    assert sup.counters["refused_future"] == 1 and sup.counters["early"] == 1
+
+
+def test_held_odometry_is_forgotten_when_the_clock_jumps_back():
+    sup, _ = clocked(10)
+    sup.offer_odometry(12, ETA, NU, 0.0)
+    sup.clock(0, 0.0)                                   # a restarted plant: a new time line
+    assert "/clock jumped back" in sup.failsafe
+    sup.clock(int(round(12 * H * 1e9)), 0.0)
+    assert sup.last_answered is None and sup.law.steps[-1] == 10
 
 
 def test_a_forged_next_sample_that_jumps_is_refused_and_the_real_one_is_taken():
@@ -219,10 +251,16 @@ def test_a_forged_next_sample_that_jumps_is_refused_and_the_real_one_is_taken():
     forged = ETA + np.array([5.0, 0, 0, 0, 0, 0])
     for n in (11, 12, 13):
         assert sup.offer_odometry(n, forged, NU, 0.0) == []
-    assert sup.counters["refused_jump"] == 1 and sup.counters["refused_future"] == 2
-    assert sup.law.steps[-1] == 10
+    # 11 jumps, 12 is held for the clock, 13 is beyond it
+    assert sup.counters["refused_jump"] == 1 and sup.counters["refused_future"] == 1
+    assert sup.counters["early"] == 1 and sup.law.steps[-1] == 10
     answer, = sup.offer_odometry(11, ETA, NU, 0.0)
     assert answer.kind == CONTROL and sup.law.steps[-1] == 11 and sup.failsafe is None
+    # the held forgery meets the motion rule when the clock reaches it; the real one follows
+    assert sup.clock(int(round(11 * H * 1e9)), 0.0) == []
+    assert sup.counters["refused_jump"] == 2
+    answer, = sup.offer_odometry(12, ETA, NU, 0.0)
+    assert answer.kind == CONTROL and sup.law.steps[-1] == 12
 
 
 def test_the_motion_rule_is_max_speed_m_s_per_sample_apart():
