@@ -107,8 +107,9 @@ def test_without_late_wrenches_every_sample_is_controlled_on_time():
 
 def test_a_burst_of_forty_late_wrenches_does_not_trip_the_failsafe_or_leave_the_path():
     """40 samples (0.4 s) whose wrenches come late, from t = 3 s: zero thrust over each.
-    On main before the fix: failsafe "odometry stale" at about 3 s, zero thrust to the end,
-    the vehicle metres off the path."""
+    Before the early-odometry rule: every odometry from the first late wrench on refused as
+    future (499), failsafe "odometry stale: none for 2.01 s", zero thrust to the end, 2.1 m
+    off the path at 8 s (here 0.014 m)."""
     burst = set(range(300, 340))
     run = run_realtime(late=burst)
     supervisor = run["supervisor"]
