@@ -68,6 +68,10 @@
     failed_thrusters: ['']
     # p_bar's tau_(n-1) is the wrench the plant applied over sample n-1 (applied_wrench_topic) when it came before odometry n; false: the commanded, clamped wrench; read-only
     use_applied_wrench: true
+    # hold the node's first outputs until the writer on wrench_topic has matched this many readers (a volatile writer sends nothing to a reader it has not matched; rov-mission counts its monitor and recorder), at most 30 s; 0: no wait; [0, 100]; read-only
+    min_wrench_subscribers: 0
+    # hold the node's first outputs until the writer on state_topic has matched this many readers (a volatile writer sends nothing to a reader it has not matched; rov-mission counts its monitor and recorder), at most 30 s; 0: no wait; [0, 100]; read-only
+    min_state_subscribers: 0
     # measured state (nav_msgs/Odometry); relative names resolve in the node's namespace; read-only
     odometry_topic: rov/odometry
     # reference window (trajectory_msgs/MultiDOFJointTrajectory); relative names resolve in the node's namespace; read-only

@@ -19,6 +19,10 @@
     window_samples: 10
     # spacing of the published nav_msgs/Path [m]; [0.001, 1000]; read-only
     path_ds_m: 0.5
+    # hold the node's first outputs until the writer on reference_topic has matched this many readers (a volatile writer sends nothing to a reader it has not matched; rov-mission counts its monitor and recorder), at most 30 s; 0: no wait; [0, 100]; read-only
+    min_reference_subscribers: 0
+    # hold the node's first outputs until the writer on window_topic has matched this many readers (a volatile writer sends nothing to a reader it has not matched; rov-mission counts its monitor and recorder), at most 30 s; 0: no wait; [0, 100]; read-only
+    min_window_subscribers: 0
     # eta_r and v_r (nav_msgs/Odometry); relative names resolve in the node's namespace; read-only
     reference_topic: rov/reference
     # reference window (trajectory_msgs/MultiDOFJointTrajectory); relative names resolve in the node's namespace; read-only

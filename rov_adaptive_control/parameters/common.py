@@ -5,8 +5,8 @@ node whose NodeParameters holds H_S. The scenario defaults are those of the offl
 simulator's Scenario (sim/scenario.py), so a node and `rov-sim` start from the same numbers.
 """
 from rov_adaptive_control.model.vehicle_file import load_vehicle, vehicle_names
-from rov_adaptive_control.parameters.declaration import (DOUBLE, STRING, STRING_ARRAY,
-                                                         ParameterDeclaration)
+from rov_adaptive_control.parameters.declaration import (DOUBLE, INTEGER, STRING,
+                                                         STRING_ARRAY, ParameterDeclaration)
 from rov_adaptive_control.sim.reference import PATH_NAMES, WAYPOINTS, check_path_source
 from rov_adaptive_control.sim.reference.waypoints import load_waypoints
 from rov_adaptive_control.sim.scenario import Scenario
@@ -109,3 +109,13 @@ FAILED_THRUSTERS = ParameterDeclaration(
     "failed_thrusters", STRING_ARRAY, [""], "thrusters known to have failed: the allocation "
     "leaves them out from the next sample on (besides those found from the applied wrench's "
     "residual; empty entries are ignored)", live=True)
+
+
+def min_subscribers(name: str, topic_parameter: str) -> ParameterDeclaration:
+    """A read-only start condition (ros/start_gate.py): the node's first outputs wait until
+    the writer of topic_parameter's topic has matched this many readers (0: no wait)."""
+    return ParameterDeclaration(
+        name, INTEGER, 0, f"hold the node's first outputs until the writer on {topic_parameter} "
+        "has matched this many readers (a volatile writer sends nothing to a reader it has not "
+        "matched; rov-mission counts its monitor and recorder), at most 30 s; 0: no wait",
+        bounds=(0, 100))

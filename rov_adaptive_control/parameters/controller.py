@@ -28,6 +28,7 @@ from rov_adaptive_control.parameters.common import (APPLIED_WRENCH_TOPIC, BIG, H
                                                     FAILED_THRUSTERS, ODOMETRY_TOPIC,
                                                     STATE_TOPIC,
                                                     THRUSTER_COMMAND_TOPIC, VEHICLE,
+                                                    min_subscribers,
                                                     WINDOW_TOPIC, WRENCH_TOPIC)
 from rov_adaptive_control.parameters.declaration import (BOOL, DOUBLE, DOUBLE_ARRAY, INTEGER,
                                                          STRING, STRING_ARRAY, NodeParameters,
@@ -187,6 +188,8 @@ ADAPTIVE_CONTROLLER = NodeParameters("adaptive_controller", (
     P("use_applied_wrench", BOOL, True, "p_bar's tau_(n-1) is the wrench the plant applied "
       "over sample n-1 (applied_wrench_topic) when it came before odometry n; false: the "
       "commanded, clamped wrench"),
+    min_subscribers("min_wrench_subscribers", "wrench_topic"),
+    min_subscribers("min_state_subscribers", "state_topic"),
     ODOMETRY_TOPIC,
     WINDOW_TOPIC,
     WRENCH_TOPIC,

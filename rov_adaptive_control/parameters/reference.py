@@ -2,7 +2,7 @@
 from rov_adaptive_control.parameters.common import (H_S, PATH, PATH_SCALE, PATH_SPEED,
                                                     PATH_TOPIC, REFERENCE_TOPIC,
                                                     WAYPOINTS_FILE, WINDOW_TOPIC,
-                                                    path_source_rule)
+                                                    min_subscribers, path_source_rule)
 from rov_adaptive_control.parameters.declaration import (DOUBLE, INTEGER, NodeParameters,
                                                          ParameterDeclaration)
 from rov_adaptive_control.sim.reference.waypoints import WaypointParams
@@ -22,6 +22,8 @@ REFERENCE_PATH = NodeParameters("reference_path", (
       "/clock t_n follows wrench n)", unit="samples", bounds=(3, 10000)),
     P("path_ds_m", DOUBLE, 0.5, "spacing of the published nav_msgs/Path", unit="m",
       bounds=(1e-3, 1e3)),
+    min_subscribers("min_reference_subscribers", "reference_topic"),
+    min_subscribers("min_window_subscribers", "window_topic"),
     REFERENCE_TOPIC,
     WINDOW_TOPIC,
     PATH_TOPIC,

@@ -296,6 +296,16 @@ def node_commands(args, config_dir: Path) -> dict:
         "reference_path": [],
         "adaptive_controller": [],
     }
+    if args.values["mode"] == "lockstep":
+        # the first commands and states wait until their writers have matched every reader
+        # of the whole run (ros/start_gate.py): the monitor's and recorder's were created
+        # before the nodes, but a writer may match them later than they match it, and a
+        # short lock-step run can be over by then
+        recorder = int(args.record is not None)
+        own["adaptive_controller"] += [f"min_wrench_subscribers:={1 + taps}",  # + the plant
+                                       f"min_state_subscribers:={taps}"]
+        own["reference_path"] += [f"min_reference_subscribers:={taps}",
+                                  f"min_window_subscribers:={1 + recorder}"]  # + controller
     nodes = NODES
     if args.fault_relay is not None:
         own["plant_sim"] += [f"odometry_topic:={FAULT_RELAY['input_topic'].default}",

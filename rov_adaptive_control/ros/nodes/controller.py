@@ -96,6 +96,7 @@ from rov_adaptive_control.parameters.controller import (ADAPTIVE_CONTROLLER, LAW
                                                         LOCK_GAINS, LOCKED_GAINS,
                                                         SAFETY_LIMITS, controller_config,
                                                         half_of_a_design_change)
+from rov_adaptive_control.ros.start_gate import StartGate
 from rov_adaptive_control.ros.parameters import (CLOCK_QOS, DIAGNOSTICS_TOPIC, REFUSED,
                                                  STATE_QOS, STREAM_QOS, declare_parameters,
                                                  refusal, run_node)
@@ -184,6 +185,11 @@ class ControllerNode(Node):
         self.diag_pub = publisher(self, DiagnosticArray, DIAGNOSTICS_TOPIC, 10)
         self.thruster_pub = publisher(self, JointState, g("thruster_command_topic"), STATE_QOS) \
             if self.thruster_loop is not None else None
+        # The first answers wait until the wrench's and the state's writers have matched the
+        # readers that must see every sample (ros/start_gate.py).
+        self.start_gate = StartGate(self, ((self.wrench_pub, g("min_wrench_subscribers")),
+                                           (self.state_pub, g("min_state_subscribers"))),
+                                    self._publish)
         self._last_thruster_command = None  # (n, JointState) of the last answer
         self.applied_sub = subscription(self, WrenchStamped, g("applied_wrench_topic"),
                                         self._on_applied_wrench_message, STREAM_QOS)
@@ -476,8 +482,9 @@ class ControllerNode(Node):
 
     # --- outputs --------------------------------------------------------------------------
     def _publish(self, answers) -> None:
-        """The supervisor's answers as wrenches (and the law's state of each step)."""
-        if not answers:
+        """The supervisor's answers as wrenches (and the law's state of each step); held,
+        in order, while the start gate is shut."""
+        if not answers or not self.start_gate.passes(answers):
             return
         for answer in answers:
             last = self._last_wrench

@@ -45,6 +45,7 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory
 from rov_adaptive_control.health import RECENT_WINDOW_S, RecentCounts
 from rov_adaptive_control.ros import conversions as rc
 from rov_adaptive_control.ros.endpoints import publisher, subscription
+from rov_adaptive_control.ros.start_gate import StartGate
 from rov_adaptive_control.parameters.reference import REFERENCE_PATH
 from rov_adaptive_control.sim.reference import make_path
 from rov_adaptive_control.sim.reference.hold import Spliced, StopAndHold
@@ -88,6 +89,13 @@ class ReferenceNode(Node):
         self.path_pub.publish(rc.polyline_to_path(rc.seconds_to_stamp(0.0),
                                                   self.path.polyline(p["path_ds_m"])))
         self.follows_clock = bool(self.get_parameter("use_sim_time").value)
+        # The first samples wait until the reference's and the window's writers have
+        # matched the readers that must see every sample (ros/start_gate.py): /clock
+        # messages (or timer ticks) held, then taken in order.
+        self.start_gate = StartGate(self, ((self.ref_pub, p["min_reference_subscribers"]),
+                                           (self.window_pub, p["min_window_subscribers"])),
+                                    self._on_clock if self.follows_clock
+                                    else self.publish_sample)
         if self.follows_clock:
             self.clock_sub = subscription(self, Clock, "/clock", self._on_clock, CLOCK_QOS)
             self.timer = None
@@ -123,6 +131,8 @@ class ReferenceNode(Node):
         self.last_n = n
 
     def _on_clock(self, msg: Clock) -> None:
+        if not self.start_gate.passes(msg):
+            return
         try:
             n = rc.sample_index(msg.clock, self.h_s)
         except ValueError as exc:
@@ -233,8 +243,9 @@ class ReferenceNode(Node):
         self.diag_pub.publish(msg)
 
     def _on_timer(self) -> None:
-        self.publish_sample(self._tick)
-        self._tick += 1
+        n, self._tick = self._tick, self._tick + 1
+        if self.start_gate.passes(n):
+            self.publish_sample(n)
 
 
 def main(args=None):
