@@ -41,6 +41,7 @@
       <profiles>
         <profile ns="/" node="mcap_recorder">
           <topics publish="ALLOW">
+            <topic>/diagnostics</topic>
             <topic>/parameter_events</topic>
             <topic>/rosout</topic>
           </topics>
@@ -101,6 +102,7 @@
         </profile>
         <profile ns="/" node="rov_foxglove_bridge">
           <topics publish="ALLOW">
+            <topic>/diagnostics</topic>
             <topic>/parameter_events</topic>
             <topic>/rosout</topic>
           </topics>

@@ -46,12 +46,13 @@ class OriginGate:
     ws://127.0.0.1:upstream_port; it runs its own asyncio loop in a daemon thread.
 
     counters : refused_origins (handshakes refused), dropped_requests (client frames not
-    relayed), clients (sessions relayed).
+    relayed), clients (sessions relayed), clients_connected (sessions open now).
     """
 
     def __init__(self, host: str, port: int, upstream_port: int):
         self.host, self.upstream_port = host, upstream_port
-        self.counters = {"refused_origins": 0, "dropped_requests": 0, "clients": 0}
+        self.counters = {"refused_origins": 0, "dropped_requests": 0, "clients": 0,
+                         "clients_connected": 0}
         self._loop = asyncio.new_event_loop()
         self._stopped = None
         ready = threading.Event()
@@ -90,6 +91,7 @@ class OriginGate:
 
     async def _session(self, client) -> None:
         self.counters["clients"] += 1
+        self.counters["clients_connected"] += 1
         try:
             async with connect(f"ws://127.0.0.1:{self.upstream_port}",
                                subprotocols=[client.subprotocol or SUBPROTOCOLS[0]],
@@ -98,6 +100,8 @@ class OriginGate:
                                      self._to_client(upstream, client))
         except (ConnectionClosed, OSError):
             pass
+        finally:
+            self.counters["clients_connected"] -= 1
 
     async def _to_upstream(self, client, upstream) -> None:
         try:

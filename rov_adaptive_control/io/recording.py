@@ -201,6 +201,7 @@ class McapBag:
     _first_ns: int = field(default=None, init=False)
     _last_ns: int = field(default=0, init=False)
     _chunk_start_ns: int = field(default=None, init=False)   # oldest unflushed message
+    chunks_flushed: int = field(default=0, init=False)       # chunks written out so far
     _lock: object = field(default_factory=threading.Lock, init=False, repr=False)
 
     def __post_init__(self):
@@ -260,6 +261,7 @@ class McapBag:
     def _flush_locked(self) -> None:
         self._writer.flush()            # finishes the chunk, flushes the stream
         self._chunk_start_ns = None
+        self.chunks_flushed += 1
 
     def counts(self) -> dict:
         """{topic: messages written}."""

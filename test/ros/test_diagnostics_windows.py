@@ -91,3 +91,84 @@ def test_fault_relay_warns_only_after_recent_drops(ros_context):
     node._wall_s = lambda: now + LATER_S
     assert node.diagnostic_status().level == DiagnosticStatus.OK
     node.destroy_node()
+
+
+@pytest.mark.timeout(120)
+def test_the_recorder_publishes_its_counters_and_warns_after_a_dropped_message(
+        spinner, inbox, tmp_path):
+    from geometry_msgs.msg import WrenchStamped
+
+    from rov_adaptive_control.ros.nodes.recorder import RecorderNode
+    from rov_adaptive_control.ros.parameters import STATE_QOS
+
+    recorder = spinner.add(RecorderNode(context=spinner.context, parameter_overrides=[
+        Parameter("output", value=str(tmp_path / "run.mcap")),
+        Parameter("discovery_period_s", value=0.05)]))
+    test = spinner.add(Node("diag_test", context=spinner.context))
+    test.create_subscription(DiagnosticArray, "/diagnostics", inbox.callback("diag"), 50)
+    wrench = test.create_publisher(WrenchStamped, "/rov/wrench", STATE_QOS)
+    inbox.wait(lambda _: wrench.get_subscription_count() >= 1, what="the recorder's reader")
+    for n in range(3):
+        wrench.publish(rc.tau_to_wrench(rc.sample_stamp(n, H), np.zeros(6)))
+    inbox.wait(lambda ib: any(int(rc.status_values(s)["messages_written"]) >= 3
+                              and s.level == DiagnosticStatus.OK
+                              for s in statuses(ib, "mcap_recorder")),
+               what="mcap_recorder OK with 3 messages written")
+    values = rc.status_values(statuses(inbox, "mcap_recorder")[-1])
+    assert set(values) >= {"topics", "topics_not_recordable", "messages_written",
+                           "messages_dropped", "chunks_flushed", "output"}
+    assert values["messages_dropped"] == "0"
+
+    def full_disk(*_args, **_kwargs):
+        raise OSError(28, "No space left on device")
+    recorder.bag.write = full_disk
+    wrench.publish(rc.tau_to_wrench(rc.sample_stamp(3, H), np.zeros(6)))
+    inbox.wait(lambda ib: any(s.level == DiagnosticStatus.WARN
+                              and "1 messages dropped" in s.message
+                              for s in statuses(ib, "mcap_recorder")),
+               what="mcap_recorder WARN after a dropped message")
+    del recorder.bag.write                      # the disk has room again
+    # a quiet period after the last drop (the recorder's own statuses were dropped too
+    # until now): OK, the count kept
+    now = recorder.tap_status.wall_s()
+    recorder.tap_status.wall_s = lambda: now + LATER_S
+    dropped = int(rc.status_values(recorder.tap_status.status())["messages_dropped"])
+    recorder.tap_status.wall_s = lambda: now + 2 * LATER_S
+    status = recorder.tap_status.status()
+    assert status.level == DiagnosticStatus.OK, status.message
+    assert int(rc.status_values(status)["messages_dropped"]) == dropped >= 1
+
+
+@pytest.mark.timeout(120)
+def test_the_bridge_publishes_its_counters_and_warns_after_a_refused_origin(spinner, inbox):
+    import asyncio
+
+    import websockets
+
+    from rov_adaptive_control.ros.nodes.foxglove_bridge import FoxgloveBridgeNode
+
+    bridge = spinner.add(FoxgloveBridgeNode(context=spinner.context, parameter_overrides=[
+        Parameter("port", value=0)]))
+    test = spinner.add(Node("diag_test", context=spinner.context))
+    test.create_subscription(DiagnosticArray, "/diagnostics", inbox.callback("diag"), 50)
+    inbox.wait(lambda ib: any(s.level == DiagnosticStatus.OK
+                              for s in statuses(ib, "rov_foxglove_bridge")),
+               what="rov_foxglove_bridge OK")
+
+    async def visit(origin):
+        async with websockets.connect(f"ws://127.0.0.1:{bridge.port}", origin=origin,
+                                      subprotocols=["foxglove.sdk.v1"], open_timeout=30):
+            pass
+    with pytest.raises(websockets.InvalidStatus):
+        asyncio.run(visit("http://evil.example"))
+    inbox.wait(lambda ib: any(s.level == DiagnosticStatus.WARN
+                              and "1 refused origins" in s.message
+                              for s in statuses(ib, "rov_foxglove_bridge")),
+               what="rov_foxglove_bridge WARN after a refused Origin")
+    values = rc.status_values(statuses(inbox, "rov_foxglove_bridge")[-1])
+    assert values["refused_origins"] == "1" and values["port"] == str(bridge.port)
+    assert set(values) >= {"clients_connected", "clients_total", "dropped_requests",
+                           "channels", "messages_served"}
+    now = bridge.tap_status.wall_s()
+    bridge.tap_status.wall_s = lambda: now + LATER_S
+    assert bridge.tap_status.status().level == DiagnosticStatus.OK

@@ -16,6 +16,11 @@ Each topic found in the graph becomes one Foxglove channel with the ROS type as 
 "cdr"; the CDR bytes go through untouched (raw subscriptions), so Foxglove decodes them exactly
 as it decodes a recording. Open Foxglove, "Open connection", ws://127.0.0.1:PORT.
 
+`diagnostics` (relative: in the bridge's namespace), once a second: status
+`rov_foxglove_bridge` with clients_connected, clients_total, refused_origins,
+dropped_requests, channels, messages_served and the port; WARN while an Origin was refused or
+a client request dropped within the last 10 s (ros/tap_status.py).
+
     rov_foxglove_bridge --ros-args -p port:=8765
     rov-mission --foxglove 8765
 """
@@ -26,6 +31,7 @@ from rov_adaptive_control.io.origin_gate import OriginGate
 from rov_adaptive_control.parameters.taps import FOXGLOVE_BRIDGE
 from rov_adaptive_control.ros.nodes.recorder import tap_selection
 from rov_adaptive_control.ros.parameters import declare_parameters, run_node
+from rov_adaptive_control.ros.tap_status import TapStatus
 from rov_adaptive_control.ros.topic_tap import TopicTap
 
 # Loopback only: the live view is for this machine; nothing is served to the network.
@@ -52,7 +58,19 @@ class FoxgloveBridgeNode(Node):
         self.tap = TopicTap(self, tap_selection(p, self.get_namespace()), p["depth"],
                             p["discovery_period_s"],
                             self._on_topic, self._on_message)
+        self.messages_served = 0
+        self.tap_status = TapStatus(self, self.counters, ("refused_origins", "dropped_requests"),
+                                lambda: (("port", self.port),))
         self.get_logger().info(f"Foxglove WebSocket server on ws://{HOST}:{self.port}")
+
+    def counters(self) -> dict:
+        """The bridge's counters for /diagnostics: clients connected now and in all, pages
+        refused for their Origin, client requests not relayed, channels, messages served."""
+        gate = self.gate.counters
+        return {"clients_connected": gate["clients_connected"], "clients_total": gate["clients"],
+                "refused_origins": gate["refused_origins"],
+                "dropped_requests": gate["dropped_requests"],
+                "channels": len(self.channels), "messages_served": self.messages_served}
 
     @property
     def port(self) -> int:
@@ -67,6 +85,7 @@ class FoxgloveBridgeNode(Node):
 
     def _on_message(self, tapped, data, receive_ns, _source_ns, _sequence) -> None:
         self.channels[tapped.topic].log(bytes(data), log_time=receive_ns)
+        self.messages_served += 1
 
     def destroy_node(self):
         self.gate.stop()

@@ -11,6 +11,11 @@ Until then its chunks reach the file every FLUSH_PERIOD_S (io/recording.py: by l
 on a timer while nothing comes), so a kill -9 loses at most that much;
 `rov-sim recover FILE.mcap` then writes the missing summary.
 
+`diagnostics` (relative: in the recorder's namespace), once a second: status
+`mcap_recorder` with topics, topics_not_recordable, messages_written, messages_dropped (a
+write the file refused, e.g. a full disk), chunks_flushed and the output; WARN while a
+message was dropped or a topic found unrecordable within the last 10 s (ros/tap_status.py).
+
     mcap_recorder --ros-args -p output:=run.mcap
 """
 import time
@@ -20,6 +25,7 @@ from rclpy.node import Node
 from rov_adaptive_control.io.recording import FLUSH_PERIOD_S, McapBag, TopicSelection
 from rov_adaptive_control.parameters.taps import MCAP_RECORDER
 from rov_adaptive_control.ros.parameters import TOPIC_ROLES, declare_parameters, run_node
+from rov_adaptive_control.ros.tap_status import TapStatus
 from rov_adaptive_control.ros.topic_tap import TopicTap
 
 
@@ -44,10 +50,28 @@ class RecorderNode(Node):
         self.tap = TopicTap(self, tap_selection(p, self.get_namespace()), p["depth"],
                             p["discovery_period_s"],
                             self.bag.add_topic, self._on_message, known)
+        self.messages_dropped = 0       # messages the file refused (OSError: disk full...)
+        self.tap_status = TapStatus(self, self.counters, ("messages_dropped",
+                                                      "topics_not_recordable"),
+                                lambda: (("output", self.output),))
         self.get_logger().info(f"recording to {self.output}")
 
+    def counters(self) -> dict:
+        """The recorder's counters for /diagnostics: topics recorded and those it cannot
+        (no message definition), messages written and dropped, chunks flushed."""
+        return {"topics": len(self.bag.counts()),
+                "topics_not_recordable": sum(t is None for t in self.tap.topics.values()),
+                "messages_written": sum(self.bag.counts().values()),
+                "messages_dropped": self.messages_dropped,
+                "chunks_flushed": self.bag.chunks_flushed}
+
     def _on_message(self, tapped, data, receive_ns, source_ns, sequence) -> None:
-        self.bag.write(tapped.topic, data, receive_ns, source_ns or receive_ns, sequence)
+        try:
+            self.bag.write(tapped.topic, data, receive_ns, source_ns or receive_ns, sequence)
+        except OSError as exc:          # counted, logged, WARN: the run goes on
+            self.messages_dropped += 1
+            self.get_logger().error(f"{self.output}: message on {tapped.topic} not written: "
+                                    f"{exc}", throttle_duration_sec=5.0)
         self.last_message_wall_s = time.monotonic()
 
     def drain(self, executor, quiet_s: float = 0.3, deadline_s: float = 5.0) -> None:
