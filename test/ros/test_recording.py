@@ -153,7 +153,9 @@ def test_recorder_node_takes_the_selected_topics_only(spinner, inbox, tmp_path):
 
     msgs, header, _summary, _metadata = decoded(bag)
     assert header.profile == "ros2"
-    assert set(msgs) == {"/rov/wrench"}
+    # the recorder's own status on /diagnostics (selected by default) may be in it too
+    assert set(msgs) - {"/diagnostics"} == {"/rov/wrench"}
+    assert {s.name for m in msgs.get("/diagnostics", ()) for s in m.status} <= {"mcap_recorder"}
     assert [m.wrench.torque.z for m in msgs["/rov/wrench"]] == [5.0, 6.0, 7.0, 8.0, 9.0]
 
 
