@@ -20,11 +20,13 @@ Failed thrusters (force held at zero) are left out: the rest share the wrench, a
 the remaining ones cannot give is scaled or, outside their range, least-squares.
 """
 import itertools
+import math
 from typing import NamedTuple
 
 import numpy as np
 
-from rov_adaptive_control.model.thrusters import ThrusterSet, lag_over_sample
+from rov_adaptive_control.compilation import kernel
+from rov_adaptive_control.model.thrusters import ThrusterSet, applied_over_sample
 
 # Relative tolerance of a limit in the candidates' check (their forces are then clipped, so
 # no limit is ever exceeded) and of the rank of T.
@@ -79,9 +81,12 @@ class ThrusterAllocator:
         scale = 1.0 / np.sqrt(self.weights[self._active])
         lb, ub = self.f_min[self._active], self.f_max[self._active]
         self._lb, self._ub = lb, ub
+        self._tol = LIMIT_TOLERANCE * max(1.0, float(np.max(np.abs(np.concatenate([lb, ub])),
+                                                            initial=0.0)))
+        self._all_active = bool(np.all(self._active))
         n = T.shape[1]
         if n == 0:
-            self._P, self._N, self._faces = np.zeros((0, 6)), np.zeros((0, 0)), []
+            self._P, self._N = np.zeros((0, 6)), np.zeros((0, 0))
             return
         U, sigma, Vt = np.linalg.svd(T * scale, full_matrices=True)
         rank = int(np.sum(sigma > RANK_TOLERANCE * sigma[0])) if sigma.size else 0
@@ -89,95 +94,188 @@ class ThrusterAllocator:
         self._P = (scale[:, None] * Vt[:rank].T) @ (U[:, :rank].T / sigma[:rank, None])
         self._N = scale[:, None] * Vt[rank:].T
         k = n - rank
-        # The faces of <= k limits, by size j: thrusters I (c, j), M (c, k, j) with
-        # z = M b the least-norm z of N_I z = b; and the vertices' thruster sets (c, k + 1).
-        self._faces = []
+        # The faces of <= k limits, by size j: thrusters I (j,) with M (k, j), z = M b the
+        # least-norm z of N_I z = b; held padded to k columns (face_size says how many are
+        # used) in the order of size, then of itertools.combinations. The vertices' thruster
+        # sets: (c, k + 1).
+        faces_I, faces_M, sizes = [], [], []
         for j in range(1, k + 1):
-            I = np.array(list(itertools.combinations(range(n), j)), dtype=int).reshape(-1, j)
-            A = self._N[I]                                          # (c, j, k)
+            I = np.array(list(itertools.combinations(range(n), j)), dtype=np.int64)
+            A = self._N[I.reshape(-1, j)]                           # (c, j, k)
             gram = A @ np.swapaxes(A, 1, 2)
             keep = np.abs(np.linalg.det(gram)) > RANK_TOLERANCE * np.maximum(
                 1.0, np.max(np.abs(gram), axis=(1, 2)))             # independent limits only
             if np.any(keep):
-                M = np.swapaxes(A[keep], 1, 2) @ np.linalg.inv(gram[keep])
-                self._faces.append((I[keep], M, _choices(j)))
+                M = np.swapaxes(A[keep], 1, 2) @ np.linalg.inv(gram[keep])   # (c, k, j)
+                faces_I.append(np.pad(I.reshape(-1, j)[keep], ((0, 0), (0, k - j))))
+                faces_M.append(np.pad(M, ((0, 0), (0, 0), (0, k - j))))
+                sizes.append(np.full(int(np.sum(keep)), j, dtype=np.int64))
+        self._face_I = np.concatenate(faces_I) if faces_I else np.zeros((0, k), np.int64)
+        self._face_M = np.concatenate(faces_M) if faces_M else np.zeros((0, k, k))
+        self._face_size = np.concatenate(sizes) if sizes else np.zeros(0, np.int64)
         self._vertex_sets = np.array(list(itertools.combinations(range(n), k + 1)),
-                                     dtype=int).reshape(-1, k + 1)
-        self._vertex_choices = _choices(k + 1)
+                                     dtype=np.int64).reshape(-1, k + 1)
 
     def allocate(self, tau) -> Allocation:
         """The forces for tau (6,), N and N m (module docstring); ValueError unless tau is
         6 finite numbers."""
         tau = np.asarray(tau, dtype=float)
-        if tau.shape != (6,) or not np.all(np.isfinite(tau)):
+        if tau.shape != (6,) or not np.isfinite(tau).all():
             raise ValueError(f"tau must be 6 finite numbers, got {tau!r}")
-        f = np.zeros(self.thrusters.count)
         if self._P.shape[0] == 0:
-            return Allocation(f, np.zeros(6), 0.0, tau.copy())
-        f0 = self._P @ tau
-        f_active, scale = self._least_norm(f0), 1.0
-        if f_active is None:
-            scale, vertex = self._largest_scale(f0)
-            f_active = self._least_norm(scale * f0)
-            if f_active is None:        # rounding put the scaled wrench on the boundary
-                f_active = vertex
-        f[self._active] = np.clip(f_active, self._lb, self._ub)
+            return Allocation(np.zeros(self.thrusters.count), np.zeros(6), 0.0, tau.copy())
+        f, scale = allocate_within(self._P @ tau, self._N, self._lb, self._ub, self._tol,
+                                   self._face_I, self._face_M, self._face_size,
+                                   self._vertex_sets)
+        if not self._all_active:
+            f_active, f = f, np.zeros(self.thrusters.count)
+            f[self._active] = f_active
         wrench = self.T @ f
         return Allocation(f, wrench, float(scale), tau - wrench)
 
-    def _tolerance(self) -> float:
-        return LIMIT_TOLERANCE * max(1.0, float(np.max(np.abs(np.concatenate(
-            [self._lb, self._ub])))))
 
-    def _least_norm(self, f0):
-        """The least-norm f0 + N z within the limits, or None when there is none."""
-        tol = self._tolerance()
-        lb, ub, N = self._lb, self._ub, self._N
-        if np.all(f0 >= lb - tol) and np.all(f0 <= ub + tol):
-            return f0                    # z = 0, the least norm of all
-        best, best_cost = None, np.inf
-        for I, M, choice in self._faces:
-            # every way of putting the thrusters I at one of their limits: b (c, 2^j, j)
-            b = np.where(choice[None], ub[I][:, None], lb[I][:, None]) - f0[I][:, None]
-            z = np.einsum("cmj,ckj->cmk", b, M)                     # (c, 2^j, k)
-            f = f0 + z @ N.T                                        # (c, 2^j, n)
-            ok = np.all((f >= lb - tol) & (f <= ub + tol), axis=2)
-            if np.any(ok):
-                cost = np.where(ok, np.einsum("cmk,cmk->cm", z, z), np.inf)
-                c = np.unravel_index(int(np.argmin(cost)), cost.shape)
-                if cost[c] < best_cost:
-                    best, best_cost = f[c], cost[c]
-        return best
-
-    def _largest_scale(self, f0) -> tuple:
-        """(s, f): the largest s in [0, 1] with some f = s f0 + N z within the limits (the
-        LP's best vertex, k + 1 limits active), and that f; (0, 0) at worst."""
-        tol = self._tolerance()
-        lb, ub, N = self._lb, self._ub, self._N
-        k = N.shape[1]
-        rows = np.hstack([N, f0[:, None]])                          # (n, k + 1): [N_i, f0_i]
-        I, choice = self._vertex_sets, self._vertex_choices
-        A = rows[I]                                                 # (c, k + 1, k + 1)
-        keep = np.abs(np.linalg.det(A)) > RANK_TOLERANCE * np.maximum(
-            1.0, np.max(np.abs(A), axis=(1, 2))) ** (k + 1)
-        if not np.any(keep):
-            return 0.0, np.zeros(N.shape[0])
-        I, inverse = I[keep], np.linalg.inv(A[keep])
-        ends = np.where(choice[None], ub[I][:, None], lb[I][:, None])  # (c, 2^(k+1), k+1)
-        x = np.einsum("cmj,cij->cmi", ends, inverse)                # (z, s) at each vertex
-        s = x[..., k]
-        f = s[..., None] * f0 + x[..., :k] @ N.T
-        ok = (s >= -tol) & (s <= 1.0 + tol) & np.all((f >= lb - tol) & (f <= ub + tol), axis=2)
-        if not np.any(ok):
-            return 0.0, np.zeros(N.shape[0])
-        c = np.unravel_index(int(np.argmax(np.where(ok, s, -np.inf))), s.shape)
-        return float(min(s[c], 1.0)), f[c]
+def allocate_within(f0, N, lb, ub, tol, face_I, face_M, face_size, vertex_sets):
+    """(f (n,), s): steps 2-4 of the module docstring for f0 = P tau (n,), the null space
+    basis N (n, k), the limits lb, ub (n,) and their tolerance tol (N); the faces face_I
+    (F, k), face_M (F, k, k), face_size (F,) and the vertex sets (V, k + 1) of
+    ThrusterAllocator._prepare. f is clipped to the limits."""
+    f = least_norm(f0, N, lb, ub, tol, face_I, face_M, face_size)
+    scale = 1.0
+    if f.shape[0] == 0:
+        scale, vertex = largest_scale(f0, N, lb, ub, tol, vertex_sets)
+        f = least_norm(scale * f0, N, lb, ub, tol, face_I, face_M, face_size)
+        if f.shape[0] == 0:         # rounding put the scaled wrench on the boundary
+            f = vertex
+    return np.minimum(np.maximum(f, lb), ub), scale
 
 
-def _choices(j: int) -> np.ndarray:
-    """(2^j, j) bool: every way of putting j thrusters at their lower (False) or upper
-    (True) limit."""
-    return np.array(list(itertools.product((False, True), repeat=j)), dtype=bool).reshape(-1, j)
+def _within(f, lb, ub, tol) -> bool:
+    for i in range(f.shape[0]):
+        if f[i] < lb[i] - tol or f[i] > ub[i] + tol:
+            return False
+    return True
+
+
+def least_norm(f0, N, lb, ub, tol, face_I, face_M, face_size):
+    """The least-norm f0 + N z within the limits (n,), or an empty array when there is none:
+    every face (thrusters I at one of their limits each, z = M b, b the limits' distance
+    from f0), the first of least |z| among the feasible ones (in face order, choices in
+    itertools.product order, lower limit first)."""
+    n, k = N.shape
+    if _within(f0, lb, ub, tol):
+        return f0.copy()             # z = 0, the least norm of all
+    best = np.empty(0)
+    best_cost = np.inf
+    b = np.empty(k)
+    z = np.empty(k)
+    f = np.empty(n)
+    for c in range(face_I.shape[0]):
+        j = face_size[c]
+        for m in range(1 << j):
+            for a in range(j):
+                i = face_I[c, a]
+                upper = (m >> (j - 1 - a)) & 1
+                b[a] = (ub[i] if upper else lb[i]) - f0[i]
+            cost = 0.0
+            for r in range(k):
+                total = 0.0
+                for a in range(j):
+                    total += face_M[c, r, a] * b[a]
+                z[r] = total
+                cost += total * total
+            if cost >= best_cost:
+                continue
+            for i in range(n):
+                total = f0[i]
+                for r in range(k):
+                    total += N[i, r] * z[r]
+                f[i] = total
+            if _within(f, lb, ub, tol):
+                best, best_cost = f.copy(), cost
+    return best
+
+
+def _solve_in_place(A, x) -> float:
+    """Gaussian elimination with partial pivoting of the square A (m, m), overwritten, on the
+    right-hand sides x (m, r), overwritten with the solutions; returns det A (0 when a pivot
+    is exactly zero: x is then not solved)."""
+    m = A.shape[0]
+    det = 1.0
+    for col in range(m):
+        pivot = col
+        for row in range(col + 1, m):
+            if abs(A[row, col]) > abs(A[pivot, col]):
+                pivot = row
+        if A[pivot, col] == 0.0:
+            return 0.0
+        if pivot != col:
+            det = -det
+            for q in range(m):
+                A[col, q], A[pivot, q] = A[pivot, q], A[col, q]
+            for q in range(x.shape[1]):
+                x[col, q], x[pivot, q] = x[pivot, q], x[col, q]
+        det *= A[col, col]
+        for row in range(col + 1, m):
+            factor = A[row, col] / A[col, col]
+            if factor != 0.0:
+                for q in range(col, m):
+                    A[row, q] -= factor * A[col, q]
+                for q in range(x.shape[1]):
+                    x[row, q] -= factor * x[col, q]
+    for col in range(m - 1, -1, -1):
+        for q in range(x.shape[1]):
+            total = x[col, q]
+            for p in range(col + 1, m):
+                total -= A[col, p] * x[p, q]
+            x[col, q] = total / A[col, col]
+    return det
+
+
+def largest_scale(f0, N, lb, ub, tol, vertex_sets):
+    """(s, f): the largest s in [0, 1] with some f = s f0 + N z within the limits (the LP's
+    best vertex, k + 1 limits active: the first of largest s in vertex-set order), and that
+    f (n,); (0, 0) at worst."""
+    n, k = N.shape
+    m = k + 1
+    A = np.empty((m, m))
+    x = np.empty((m, 1 << m))
+    f = np.empty(n)
+    best_s, best = -np.inf, np.zeros(n)
+    for c in range(vertex_sets.shape[0]):
+        largest = 1.0
+        for a in range(m):
+            i = vertex_sets[c, a]
+            for r in range(k):
+                A[a, r] = N[i, r]
+                largest = max(largest, abs(N[i, r]))
+            A[a, k] = f0[i]
+            largest = max(largest, abs(f0[i]))
+            for choice in range(1 << m):
+                x[a, choice] = ub[i] if (choice >> (m - 1 - a)) & 1 else lb[i]
+        det = _solve_in_place(A, x)
+        if not abs(det) > RANK_TOLERANCE * largest ** m:
+            continue
+        for choice in range(1 << m):
+            s = x[k, choice]
+            if s < -tol or s > 1.0 + tol or not s > best_s:
+                continue
+            for i in range(n):
+                total = s * f0[i]
+                for r in range(k):
+                    total += N[i, r] * x[r, choice]
+                f[i] = total
+            if _within(f, lb, ub, tol):
+                best_s, best = s, f.copy()
+    if best_s == -np.inf:
+        return 0.0, np.zeros(n)
+    return min(best_s, 1.0), best
+
+
+_within = kernel(_within, inline=True)
+least_norm = kernel(least_norm)
+_solve_in_place = kernel(_solve_in_place)
+largest_scale = kernel(largest_scale)
+allocate_within = kernel(allocate_within)
 
 
 class FailureDetector:
@@ -185,7 +283,7 @@ class FailureDetector:
     the wrench the plant applied over a sample and the one the commands predict.
 
     Each sample, observe(f_command, applied_wrench) runs the thrusters' first-order lag on
-    the commands (model/thrusters.lag_over_sample, as the plant does), predicts the applied
+    the commands (model/thrusters.applied_over_sample, as the plant does), predicts the applied
     wrench T mean(f) and takes the residual r = applied - T mean(f). A thruster j whose force
     is zero explains it as r = -T_j mean(f_j); when |r| exceeds the threshold and one
     working thruster explains it (|r + T_j mean(f_j)| <= explained |r|) for confirm_samples
@@ -199,6 +297,8 @@ class FailureDetector:
                  threshold_rel: float = 1e-6, explained: float = 0.1, confirm_samples: int = 3):
         self.thrusters, self.h_s = thrusters, float(h_s)
         self.T = thrusters.configuration_matrix()
+        self._time_constants_s = thrusters.time_constants_s
+        self._f_min, self._f_max = thrusters.f_min_N, thrusters.f_max_N
         self.threshold_abs, self.threshold_rel = threshold_abs, threshold_rel
         self.explained, self.confirm_samples = explained, confirm_samples
         self.f = np.zeros(thrusters.count)          # predicted forces at t_n, N
@@ -208,16 +308,14 @@ class FailureDetector:
 
     def observe(self, f_command, applied_wrench):
         """The name of a thruster found failed at this sample, else None (docstring)."""
-        c = np.clip(np.asarray(f_command, dtype=float), self.thrusters.f_min_N,
-                    self.thrusters.f_max_N)
-        c[self.failed] = 0.0
-        mean, self.f = lag_over_sample(self.f, c, self.thrusters.time_constants_s, self.h_s)
-        predicted = self.T @ mean
+        predicted, mean, self.f = applied_over_sample(
+            np.asarray(f_command, dtype=float), self.f, self._f_min, self._f_max, self.failed,
+            self._time_constants_s, self.h_s, self.T)
         r = np.asarray(applied_wrench, dtype=float) - predicted
         self.last_residual = r
-        size = float(np.linalg.norm(r))
+        size = math.sqrt(float(r @ r))
         suspect = None
-        if size > self.threshold_abs + self.threshold_rel * float(np.linalg.norm(predicted)):
+        if size > self.threshold_abs + self.threshold_rel * math.sqrt(float(predicted @ predicted)):
             misses = np.linalg.norm(r[:, None] + self.T * mean, axis=0)
             misses[self.failed] = np.inf
             j = int(np.argmin(misses))

@@ -11,6 +11,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from rov_adaptive_control.compilation import kernel
+
 # How far a direction's norm may be from 1.
 UNIT_TOLERANCE = 1e-6
 
@@ -88,15 +90,51 @@ class ThrusterSet:
 def lag_over_sample(f_start, f_command, time_constants_s, h_s: float) -> tuple:
     """(mean (n,), end (n,)) of the thruster forces over a sample of h_s seconds: the exact
     first-order response f(t) = c + (f_start - c) exp(-t / tc) to the command c held over
-    the sample, its mean over [0, h_s] and its value at h_s, N. A time constant tc = 0 is a
-    thruster that follows at once (mean = end = c). The plant applies T mean over the sample
-    (sim/plant.py); the allocation's failure detection predicts the same (control/allocation.py).
+    the sample, its mean over [0, h_s] and its value at h_s, N. f_start, f_command,
+    time_constants_s : (n,) float arrays. A time constant tc = 0 is a thruster that follows
+    at once (mean = end = c). The plant applies T mean over the sample (sim/plant.py); the
+    allocation's failure detection predicts the same (control/allocation.py).
     """
-    f_start = np.asarray(f_start, dtype=float)
-    c = np.asarray(f_command, dtype=float)
-    tc = np.asarray(time_constants_s, dtype=float)
-    lagged = tc > 0.0
-    decay = np.exp(-h_s / np.where(lagged, tc, 1.0))
-    mean_factor = np.where(lagged, np.where(lagged, tc, 1.0) / h_s * (1.0 - decay), 0.0)
-    decay = np.where(lagged, decay, 0.0)
-    return c + (f_start - c) * mean_factor, c + (f_start - c) * decay
+    n = f_start.shape[0]
+    mean = np.empty(n)
+    end = np.empty(n)
+    for j in range(n):
+        c = f_command[j]
+        tc = time_constants_s[j]
+        if tc > 0.0:
+            decay = np.exp(-h_s / tc)
+            mean[j] = c + (f_start[j] - c) * (tc / h_s * (1.0 - decay))
+            end[j] = c + (f_start[j] - c) * decay
+        else:
+            mean[j] = c
+            end[j] = c
+    return mean, end
+
+
+def applied_over_sample(f_command, f_start, f_min, f_max, failed, time_constants_s, h_s: float,
+                        T) -> tuple:
+    """(wrench (6,), mean (n,), end (n,)): what thrusters that start the sample at the forces
+    f_start (n,), N, give over h_s seconds on the commands f_command (n,), N: each command
+    clipped to [f_min, f_max] (n,), zero for a failed thruster (failed (n,) bool, whose force
+    is zero from the start), the forces through the lag (lag_over_sample), and the wrench
+    T mean (T (6, n), N and N m) held over the sample. The plant applies it
+    (sim/plant.PlantSimulator.step_forces); the failure detection predicts it
+    (control/allocation.FailureDetector)."""
+    n = f_command.shape[0]
+    c = np.empty(n)
+    start = np.empty(n)
+    for j in range(n):
+        c[j] = 0.0 if failed[j] else min(max(f_command[j], f_min[j]), f_max[j])
+        start[j] = 0.0 if failed[j] else f_start[j]
+    mean, end = lag_over_sample(start, c, time_constants_s, h_s)
+    wrench = np.zeros(6)
+    for i in range(6):
+        total = 0.0
+        for j in range(n):
+            total += T[i, j] * mean[j]
+        wrench[i] = total
+    return wrench, mean, end
+
+
+lag_over_sample = kernel(lag_over_sample)
+applied_over_sample = kernel(applied_over_sample)

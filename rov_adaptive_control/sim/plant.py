@@ -16,7 +16,7 @@ from rov_adaptive_control import compilation
 from rov_adaptive_control.model.fossen import RigidBody
 from rov_adaptive_control.model.kinematics import (euler_to_quaternion, gimbal_lock_error,
                                                    quaternion_to_euler, wrap)
-from rov_adaptive_control.model.thrusters import lag_over_sample
+from rov_adaptive_control.model.thrusters import applied_over_sample
 from rov_adaptive_control.model.vehicle import ATTITUDES, PlantParams
 from rov_adaptive_control.sim.current import CurrentParams, OceanCurrent
 from rov_adaptive_control.sim.integrators import rk4_sample
@@ -221,7 +221,7 @@ class PlantSimulator:
 
         Each command is clipped to its thruster's limits (zero for a failed thruster, whose
         force is forced to zero), each force follows its command through the first-order lag
-        of its time constant, exactly (model/thrusters.lag_over_sample), and the wrench
+        of its time constant, exactly (model/thrusters.applied_over_sample), and the wrench
         applied over the sample is T times the forces' mean over it (applied_wrench, held
         over the sample as step holds a wrench: the thrust within a sample is held at its
         mean). self.f is then the forces at t_(n+1).
@@ -231,12 +231,10 @@ class PlantSimulator:
         c = np.asarray(f_command, dtype=float)
         if c.shape != self.f.shape or not np.all(np.isfinite(c)):
             raise ValueError(f"f_command must be {self.f.shape[0]} finite forces, got {c!r}")
-        c = np.clip(c, self._f_min, self._f_max)
-        failed = self.failed_thrusters()
-        c[failed] = 0.0
-        f_start = np.where(failed, 0.0, self.f)
-        mean, end = lag_over_sample(f_start, c, self._time_constants, self.h_s)
-        events = self.step(self._T @ mean)
+        wrench, _, end = applied_over_sample(c, self.f, self._f_min, self._f_max,
+                                             self.failed_thrusters(), self._time_constants,
+                                             self.h_s, self._T)
+        events = self.step(wrench)
         self.f = end
         return events
 
