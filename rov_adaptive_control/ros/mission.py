@@ -40,6 +40,8 @@ import sys
 import time
 from pathlib import Path
 
+from rov_adaptive_control.model.vehicle_file import load_vehicle
+from rov_adaptive_control.parameters.allocator import THRUSTER_ALLOCATOR
 from rov_adaptive_control.parameters.common import (H_S, PATH, PATH_SCALE, PATH_SPEED, VEHICLE,
                                                     WAYPOINTS_FILE, path_source_rule)
 from rov_adaptive_control.parameters.controller import ADAPTIVE_CONTROLLER
@@ -64,8 +66,12 @@ NODES = (
 )
 FAULT_RELAY_NODE = ("fault_relay", "rov_adaptive_control.ros.nodes.fault_relay",
                     "fault_relay.yaml", FAULT_RELAY)
+# With --thruster-allocator, between the controller's wrench and the plant's thrusters; it
+# takes its parameters' defaults (no parameters file), the mission's vehicle and h.
+THRUSTER_ALLOCATOR_NODE = ("thruster_allocator", "rov_adaptive_control.ros.nodes.allocator",
+                           None, THRUSTER_ALLOCATOR)
 # The nodes of the control loop: --rt-priority and --cpus apply to them.
-LOOP_NODES = tuple(name for name, _, _, _ in NODES)
+LOOP_NODES = tuple(name for name, _, _, _ in NODES) + (THRUSTER_ALLOCATOR_NODE[0],)
 # Parameters rclpy declares on every node, which --param may set too.
 RCLPY_PARAMETERS = ("use_sim_time",)
 MISSION_FLAGS = (
@@ -173,6 +179,11 @@ def build_parser() -> argparse.ArgumentParser:
                     help="put fault_relay (config/fault_relay.yaml, this seed) on the odometry "
                     "path; in lockstep the plant then re-publishes a lost sample every "
                     f"{RELAY_REPUBLISH_PERIOD_S * 1e3:g} ms (default: no relay)")
+    ap.add_argument("--thruster-allocator", action="store_true",
+                    help="allocate in a thruster_allocator node between /rov/wrench and the "
+                    "plant's thrusters (the controller's allocate:=false, the plant's "
+                    "thrusters:=true; needs a vehicle with thrusters; default: no node, "
+                    "the controller allocates when the plant has thrusters:=true)")
     ap.add_argument("--record", metavar="FILE.mcap", default=None,
                     help="record every /rov topic, /clock and /diagnostics (rosbag2 MCAP) "
                     "(default: no recording)")
@@ -200,8 +211,13 @@ def parse_args(argv=None) -> argparse.Namespace:
                     declaration.validate(value)
                 except ValueError as exc:
                     raise ValueError(f"{option}: {exc}") from None
+        if args.thruster_allocator and \
+                load_vehicle(args.values["vehicle"]).thrusters is None:
+            raise ValueError(f"--thruster-allocator: the vehicle {args.values['vehicle']!r} "
+                             "has no thrusters")
         for p in args.param:
-            parse_override(p, fault_relay=args.fault_relay is not None)
+            parse_override(p, fault_relay=args.fault_relay is not None,
+                           allocator=args.thruster_allocator)
         if args.rt_priority is not None:
             scheduling.parse_priority(f"{args.rt_policy}:{args.rt_priority}")
         if args.cpus is not None:
@@ -238,11 +254,12 @@ def chosen_domain(args, environ) -> tuple:
     return domain, source
 
 
-def parse_override(text: str, fault_relay: bool) -> tuple:
+def parse_override(text: str, fault_relay: bool, allocator: bool = False) -> tuple:
     """(node, 'NAME:=VALUE') of a --param NODE:NAME:=VALUE; ValueError unless NODE is a node
     rov-mission starts and NAME one of its parameters."""
     nodes = {name: parameters for name, _, _, parameters in
-             NODES + ((FAULT_RELAY_NODE,) if fault_relay else ())}
+             NODES + ((FAULT_RELAY_NODE,) if fault_relay else ())
+             + ((THRUSTER_ALLOCATOR_NODE,) if allocator else ())}
     node, _, assignment = text.partition(":")
     name, sep, _value = assignment.partition(":=")
     if node not in nodes or not sep:
@@ -312,13 +329,20 @@ def node_commands(args, config_dir: Path) -> dict:
                              f"republish_period_s:={RELAY_REPUBLISH_PERIOD_S!r}"]
         own["fault_relay"] = [f"seed:={args.fault_relay}"]
         nodes = NODES + (FAULT_RELAY_NODE,)
+    if args.thruster_allocator:
+        own["plant_sim"].append("thrusters:=true")
+        own["adaptive_controller"].append("allocate:=false")
+        own["thruster_allocator"] = []
+        nodes = nodes + (THRUSTER_ALLOCATOR_NODE,)
     for p in args.param:
-        node, assignment = parse_override(p, fault_relay=args.fault_relay is not None)
+        node, assignment = parse_override(p, fault_relay=args.fault_relay is not None,
+                                          allocator=args.thruster_allocator)
         own[node].append(assignment)
     out = {}
     for name, module, yaml, parameters in nodes:
-        argv = [sys.executable, "-m", module, "--ros-args",
-                *namespace_remaps(args.namespace), "--params-file", str(config_dir / yaml)]
+        argv = [sys.executable, "-m", module, "--ros-args", *namespace_remaps(args.namespace)]
+        if yaml is not None:
+            argv += ["--params-file", str(config_dir / yaml)]
         for assignment in handed_values(args.values, parameters) + own[name]:
             argv += ["-p", assignment]
         out[name] = argv

@@ -360,3 +360,26 @@ def test_the_monitor_writes_a_timeseries_for_samples_without_any_controller_stat
         assert all(np.isnan(float(r["Q"])) for r in table)
     finally:
         monitor.destroy_node()
+
+
+@pytest.mark.timeout(200)
+def test_thruster_allocator_mission_is_the_offline_thruster_run(run_mission, tmp_path):
+    """--thruster-allocator: the wrench goes through the thruster_allocator node to the
+    plant's thrusters (lag, limits) and the run equals rov-sim's with thrusters."""
+    from rov_adaptive_control.cli.sim import main as rov_sim
+    from rov_adaptive_control.io.run_files import read_timeseries
+
+    small = ("--vehicle", "bluerov2_heavy", "--path-scale", "0.25", "--path-speed", "0.5",
+             "--duration", "4")
+    proc, out = run_mission(*small, "--thruster-allocator", "--quiet")
+    _, stderr = proc.communicate(timeout=180)
+    assert proc.returncode == 0, stderr
+    assert (out / "thruster_allocator.log").exists()
+    mission = read_timeseries(out / "timeseries.csv")
+    offline_dir = tmp_path / "offline"
+    assert rov_sim(["run", *small, "--thrusters", "on", "--out", str(offline_dir),
+                    "--quiet"]) == 0
+    offline = read_timeseries(offline_dir / "timeseries.csv")
+    assert len(mission["t_s"]) == len(offline["t_s"]) == 80
+    for name, values in offline.items():
+        np.testing.assert_allclose(mission[name], values, rtol=1e-6, atol=1e-9, err_msg=name)

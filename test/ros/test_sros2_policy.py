@@ -10,9 +10,12 @@ from pathlib import Path
 import pytest
 
 from conftest import DEADLINE_S
-from rov_adaptive_control.ros.sros2_policy import (DEFAULT_OUT, MISSION_NODES, TUNING,
+from rov_adaptive_control.ros.sros2_policy import (DEFAULT_OUT, MISSIONS, TUNING,
                                                    TUNING_NODE, allowed, mission_args,
-                                                   policy_xml, wait_for_graph)
+                                                   policy_xml, union, wait_for_graph)
+
+# The settled graph of each mission run here, for the union's test after them.
+GRAPHS = {}
 
 
 def test_policy_xml_reads_back_as_the_graph_plus_the_tuning_console():
@@ -28,37 +31,55 @@ def test_policy_xml_reads_back_as_the_graph_plus_the_tuning_console():
 
 
 @pytest.mark.timeout(600)
-def test_the_policy_covers_a_running_mission_exactly(run_mission, ros_context, tmp_path):
+@pytest.mark.parametrize("mission", list(MISSIONS))
+def test_the_policy_covers_a_running_mission(mission, run_mission, ros_context, tmp_path):
     from rclpy.node import Node
 
-    proc, _out = run_mission(*mission_args(tmp_path))
+    proc, _out = run_mission(*mission_args(tmp_path, mission))
     probe = Node("_policy_check", context=ros_context, start_parameter_services=False,
                  enable_rosout=False)
     policy = allowed(DEFAULT_OUT.read_text())
-    want = dict(policy)
-    want.pop(TUNING_NODE, None)
     # A graph that settled while a node was still creating an endpoint (the monitor's
     # ground-truth reader follows a parameter reply, slow on a loaded machine) is a part of
-    # the mission's: look again until it is the whole or something outside the policy shows.
+    # the mission's: look again until two settled graphs agree or something outside the
+    # policy shows.
     end = time.monotonic() + DEADLINE_S * 5
+    previous = None
     try:
         while True:
-            graph = wait_for_graph(probe, MISSION_NODES, max(end - time.monotonic(), 1.0),
+            graph = wait_for_graph(probe, MISSIONS[mission][1],
+                                   max(end - time.monotonic(), 1.0),
                                    alive=lambda: proc.poll() is None)
             missing = {(node, kind, name) for node, kinds in graph.items()
                        for kind, names in kinds.items() for name in names
                        if name not in policy.get(node, {}).get(kind, set())}
-            if missing or graph == want or time.monotonic() > end:
+            if missing or graph == previous or time.monotonic() > end:
                 break
+            previous = graph
     finally:
         probe.destroy_node()
     assert not missing, ("the policy denies what the mission uses; run python -m "
                          f"rov_adaptive_control.ros.sros2_policy: {sorted(missing)}")
-    # and nothing else: exactly the mission's endpoints, plus the tuning console
-    assert policy == dict(graph, **{TUNING_NODE: TUNING})
+    GRAPHS[mission] = graph
     assert {"/adaptive_controller/get_type_description", "/plant_sim/set_parameters"} <= \
         set().union(*(kinds["reply"] for kinds in graph.values()))
     assert "/parameter_events" in graph["/plant_sim"]["publish"]
+    if mission != "paper_rov":
+        assert "/rov/wrench/applied" in graph["/plant_sim"]["publish"]
+        assert "/rov/thrusters/command" in graph["/plant_sim"]["subscribe"]
+    if mission == "thruster_allocator":
+        assert {"/rov/wrench", "/rov/wrench/applied"} <= \
+            graph["/thruster_allocator"]["subscribe"]
+        assert "/rov/thrusters/command" in graph["/thruster_allocator"]["publish"]
+
+
+def test_the_policy_allows_nothing_beyond_the_missions():
+    """Exactly the union of the missions' endpoints, plus the tuning console (after the
+    missions' tests above, in this process)."""
+    if set(GRAPHS) != set(MISSIONS):
+        pytest.skip(f"needs the graphs of every mission's test in this run, has {sorted(GRAPHS)}")
+    assert allowed(DEFAULT_OUT.read_text()) == dict(union(GRAPHS.values()),
+                                                    **{TUNING_NODE: TUNING})
 
 
 def test_enforce_without_artifacts_fails_closed(ros_domain, tmp_path):
