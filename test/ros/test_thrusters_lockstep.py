@@ -6,8 +6,8 @@ the failure found from the residual at the same sample)."""
 import numpy as np
 import pytest
 
-from rov_adaptive_control.control.config import ControllerConfig
-from rov_adaptive_control.model.vehicle_file import load_vehicle
+from rov_adaptive_control.cli.sim import vehicle_limits
+from rov_adaptive_control.parameters.controller import ADAPTIVE_CONTROLLER, controller_config
 from rov_adaptive_control.sim.closed_loop import simulate
 from rov_adaptive_control.sim.scenario import Scenario
 
@@ -27,10 +27,12 @@ def test_lockstep_with_thrusters_and_a_failure_equals_simulate(run_mission):
     stdout, stderr = proc.communicate(timeout=220)
     assert proc.returncode == 0, stderr
 
-    heavy = load_vehicle("bluerov2_heavy")
     scenario = Scenario(vehicle="bluerov2_heavy", path="helix", duration_s=DURATION_S,
                         thrusters=True, thruster_failures=(("T3", 2.0),))
-    result = simulate(scenario, ControllerConfig("DAC", M_lower=heavy.M_lower).build(0.05))
+    # the node's law: its defaults for the vehicle (the file's K_p and M_lower, tau_max capped)
+    config = controller_config(dict(ADAPTIVE_CONTROLLER.defaults(), design="DAC",
+                                    vehicle="bluerov2_heavy"))
+    result = simulate(scenario, config.build(0.05), limits=vehicle_limits("bluerov2_heavy", {}))
     assert result.metrics["thruster_failures_found"][0][0] == "T3"
     recorded = np.loadtxt(out / "wrench.csv", delimiter=",", skiprows=1)
     assert recorded.shape == (scenario.steps, 8)
