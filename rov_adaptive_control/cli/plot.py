@@ -2,7 +2,9 @@
 `rov-mission --record` or `mcap_recorder`) or from an offline run's folder (timeseries.csv and
 metrics.json of `rov-sim run`), drawn by rov_adaptive_control.io.plots.run_figures.
 
-From a recording, samples are joined on their stamps t_n: true state (ground truth), reference,
+From a recording, of the vehicle in `--namespace NS` (/NS/rov/..., /NS/diagnostics; by
+default the only vehicle recorded, the root namespace's /rov/... or a namespaced one;
+several without --namespace: refused in one line), samples are joined on their stamps t_n: true state (ground truth), reference,
 wrench and the controller's |U_i|; eta~ = eta - eta_r (angles wrapped, eq. (19)) and nu - v_r
 as `rov-sim run` writes them; the mass-change times are those the plant reports in its
 diagnostics (mass_events_applied).
@@ -33,8 +35,35 @@ class NoData(Exception):
     """The source holds nothing to plot; the message says what is missing."""
 
 
-TOPICS = ("/rov/odometry/ground_truth", "/rov/reference", "/rov/wrench",
-          "/rov/controller/state", "/diagnostics")
+# The vehicle's topics, relative: in its namespace (rov-mission --namespace NS --record
+# records /NS/rov/...; the root namespace /rov/...).
+TOPICS = ("rov/odometry/ground_truth", "rov/reference", "rov/wrench", "rov/controller/state",
+          "diagnostics")
+
+
+def vehicle_namespaces(topics) -> list:
+    """The namespaces ('' for the root, else '/NS') of the vehicles whose ground truth is
+    among `topics` (names of a recording's channels), sorted."""
+    suffix = "/" + TOPICS[0]
+    return sorted(t[:-len(suffix)] for t in topics if t.endswith(suffix))
+
+
+def chosen_namespace(path, topics, namespace=None) -> str:
+    """The namespace to plot of a recording holding `topics`: `namespace` (NS or /NS;
+    NoData unless it holds a vehicle there), else the only one recorded; NoData naming
+    them when there are several (or none)."""
+    found = vehicle_namespaces(topics)
+    shown = ", ".join(ns or "/ (root)" for ns in found)
+    if namespace is not None:
+        wanted = "/" + namespace.strip("/") if namespace.strip("/") else ""
+        if wanted not in found:
+            raise NoData(f"{path}: no vehicle in namespace {wanted or '/'} (its "
+                         f"{TOPICS[0]}); recorded: {shown or 'none'}")
+        return wanted
+    if len(found) > 1:
+        raise NoData(f"{path}: holds the vehicles of namespaces {shown}; choose one with "
+                     "--namespace NS")
+    return found[0] if found else ""
 
 
 def _stamp_ns(stamp) -> int:
@@ -58,22 +87,27 @@ def _mass_event_times(text: str) -> tuple:
     return tuple(float(item.rpartition("@")[2]) for item in text.split(",") if "@" in item)
 
 
-def load_recording(path: Path) -> tuple:
-    """(run dict for plots.run_figures, mass-change times s, design label) of a recording."""
-    from rov_adaptive_control.io.recording import read_messages
+def load_recording(path: Path, namespace: str = None) -> tuple:
+    """(run dict for plots.run_figures, mass-change times s, design label) of a recording:
+    of the vehicle in `namespace` (chosen_namespace: the only one recorded by default)."""
+    from rov_adaptive_control.io.recording import (name_in_namespace, read_messages,
+                                                   recorded_topics)
 
+    ns = chosen_namespace(path, recorded_topics(path), namespace)
+    truth_topic, ref_topic, wrench_topic, state_topic, diag_topic = topics = \
+        tuple(name_in_namespace(t, ns or "/") for t in TOPICS)
     truth, ref, tau, U = {}, {}, {}, {}
     events, design = (), "run"
-    for topic, _type, msg, _log_ns in read_messages(path, TOPICS):
-        if topic == "/rov/odometry/ground_truth":
+    for topic, _type, msg, _log_ns in read_messages(path, topics):
+        if topic == truth_topic:
             truth[_stamp_ns(msg.header.stamp)] = (
                 _eta(msg.pose.pose), _vector6(msg.twist.twist.linear, msg.twist.twist.angular))
-        elif topic == "/rov/reference":
+        elif topic == ref_topic:
             ref[_stamp_ns(msg.header.stamp)] = (
                 _eta(msg.pose.pose), _vector6(msg.twist.twist.linear, msg.twist.twist.angular))
-        elif topic == "/rov/wrench":
+        elif topic == wrench_topic:
             tau[_stamp_ns(msg.header.stamp)] = _vector6(msg.wrench.force, msg.wrench.torque)
-        elif topic == "/rov/controller/state":
+        elif topic == state_topic:
             values = {kv.key: kv.value for kv in msg.values}
             # t_s is written with repr: the same float, hence the same stamp, as t_n = n h
             U[int(round(float(values["t_s"]) * 1e9))] = np.array(
@@ -87,7 +121,7 @@ def load_recording(path: Path) -> tuple:
     stamps = sorted(set(truth) & set(ref) & set(tau) & set(U))
     if not stamps:
         raise NoData(f"{path}: no sample has ground truth, reference, wrench and "
-                     "controller state (topics " + ", ".join(TOPICS[:4]) + ")")
+                     "controller state (topics " + ", ".join(topics[:4]) + ")")
     eta = np.array([truth[s][0] for s in stamps])
     eta_r = np.array([ref[s][0] for s in stamps])
     run = {
@@ -134,15 +168,18 @@ def load_run_folder(folder: Path) -> tuple:
     return run, events, metrics["design"]
 
 
-def _load(source: Path) -> tuple:
+def _load(source: Path, namespace: str = None) -> tuple:
     """(run, events, label, default output folder) of a source; NoData, ValueError."""
     if source.is_dir():
+        if namespace is not None:
+            raise ValueError(f"--namespace is for a recording; {source} is a run folder")
         return (*load_run_folder(source), source)
     if source.suffix == ".mcap" and source.is_file():
         from mcap.exceptions import McapError
 
         try:
-            return (*load_recording(source), source.with_name(source.stem + "_plots"))
+            return (*load_recording(source, namespace),
+                    source.with_name(source.stem + "_plots"))
         except McapError as exc:
             raise NoData(f"{source}: not a complete MCAP file ({type(exc).__name__}: {exc}); "
                          f"if its recorder was killed, `rov-sim recover {source}` first"
@@ -155,7 +192,7 @@ def command_plot(args) -> int:
     import sys
 
     try:
-        run, events, label, default_out = _load(Path(args.source))
+        run, events, label, default_out = _load(Path(args.source), args.namespace)
     except NoData as exc:
         print(f"rov-sim plot: {exc}", file=sys.stderr)
         return EXIT_NO_DATA
@@ -192,4 +229,8 @@ def add_plot_command(commands) -> None:
     plot.add_argument("--out", type=Path, default=None,
                       help="output folder (default: the run folder, or <name>_plots/ beside "
                            "the recording)")
+    plot.add_argument("--namespace", metavar="NS", default=None,
+                      help="of a recording: the vehicle in namespace NS (rov-mission "
+                      "--namespace NS --record); default: the only vehicle it holds (refused "
+                      "when it holds several)")
     plot.set_defaults(handler=command_plot)

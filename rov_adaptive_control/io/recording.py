@@ -378,6 +378,15 @@ def recover(path, out=None) -> dict:
             "rewritten": True, "path": target}
 
 
+def recorded_topics(path) -> list:
+    """The topic names of a recording's channels (from its summary), sorted."""
+    from mcap.reader import make_reader
+
+    with open(path, "rb") as stream:
+        summary = make_reader(stream).get_summary()
+    return sorted({c.topic for c in summary.channels.values()}) if summary else []
+
+
 def read_messages(path, topics=None):
     """Decoded messages of a recording in log-time order: yields (topic, type name, message,
     log_ns), the message decoded by mcap-ros2-support from the file's own schema (attribute

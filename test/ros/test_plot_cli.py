@@ -69,3 +69,28 @@ def test_plot_refuses_a_source_that_is_neither(tmp_path):
     (tmp_path / "notes.txt").write_text("x")
     result = rov_sim("plot", str(tmp_path / "notes.txt"))
     assert result.returncode == 2 and "expected a .mcap recording" in result.stderr
+
+
+@pytest.mark.timeout(240)
+def test_plot_of_a_namespaced_recording_finds_the_vehicle(run_mission, tmp_path):
+    bag = tmp_path / "ns.mcap"
+    proc, _out = run_mission("--duration", "2", "--quiet", "--namespace", "vehicle2",
+                             "--record", str(bag))
+    _stdout, stderr = proc.communicate(timeout=200)
+    assert proc.returncode == 0, stderr
+
+    for extra in ((), ("--namespace", "vehicle2"), ("--namespace", "/vehicle2")):
+        out = tmp_path / ("figs" + "_".join(extra).replace("/", ""))
+        result = rov_sim("plot", str(bag), "--out", str(out), *extra)
+        assert result.returncode == 0, result.stderr
+        assert_pngs(out)
+    run, _events, label = load_recording(bag)
+    offline = simulate(Scenario(duration_s=2.0), ControllerConfig("DAC").build(0.05))
+    assert label == "DAC"
+    np.testing.assert_array_equal(run["t_s"], offline.t_s)
+    np.testing.assert_allclose(run["tau"], offline.tau, rtol=1e-12, atol=1e-12)
+
+    result = rov_sim("plot", str(bag), "--namespace", "vehicle3")
+    assert result.returncode == 3
+    assert result.stderr == (f"rov-sim plot: {bag}: no vehicle in namespace /vehicle3 (its "
+                             "rov/odometry/ground_truth); recorded: /vehicle2\n")

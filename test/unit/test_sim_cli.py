@@ -151,3 +151,20 @@ def test_a_bad_waypoints_choice_is_refused_in_one_line_and_nothing_runs(
     err = capsys.readouterr().err
     assert err.startswith("rov-sim: " + message.format(f=f)) and err.count("\n") == 1, err
     assert not out.exists()
+
+
+def test_plot_chooses_the_recorded_vehicle_and_refuses_to_guess_between_several():
+    from rov_adaptive_control.cli.plot import NoData, chosen_namespace
+
+    one = ["/clock", "/v2/diagnostics", "/v2/rov/odometry/ground_truth", "/v2/rov/wrench"]
+    assert chosen_namespace("r.mcap", one) == "/v2"
+    assert chosen_namespace("r.mcap", one, "v2") == chosen_namespace("r.mcap", one, "/v2/")
+    root = ["/rov/odometry/ground_truth", "/rov/wrench", "/diagnostics"]
+    assert chosen_namespace("r.mcap", root) == "" == chosen_namespace("r.mcap", root, "/")
+    two = one + ["/a/b/rov/odometry/ground_truth"] + root
+    with pytest.raises(NoData, match=r"^r.mcap: holds the vehicles of namespaces / \(root\), "
+                       r"/a/b, /v2; choose one with --namespace NS$"):
+        chosen_namespace("r.mcap", two)
+    assert chosen_namespace("r.mcap", two, "a/b") == "/a/b"
+    with pytest.raises(NoData, match="no vehicle in namespace /v3"):
+        chosen_namespace("r.mcap", two, "v3")
