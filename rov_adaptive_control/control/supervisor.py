@@ -45,7 +45,16 @@ first answer on), with wait_for_clock when neither new odometry nor an advance o
 came for clock_timeout_s wall seconds (a stopped plant stops the clock too), when the law
 fails or gives a non-finite wrench or estimates, when an estimate block moved more than
 max_estimate_deviation from its initial value, or when the clock jumps back (which also
-restarts the law from its initial estimates and forgets every sample). While tripped every
+restarts the law from its initial estimates and forgets every sample).
+
+Clock rule: a step of the clock back, or forward by more than MAX_CLOCK_STEP_S, cannot be
+a simulator's next message; it is refused and counted (refused_clock) until
+CLOCK_CONFIRMATIONS successive messages agree on the new time line, so a single forged
+/clock neither moves the horizon nor trips the failsafe, and since the silence rules count
+wall time of the clock's advances (clock_timeout_s) none can switch a watchdog off. (Who
+may write the clock at all is the node's rule: one writer, single_writer.py.)
+
+While tripped every
 answer is a zero wrench, and `tick` adds a zero "stop" wrench stamped with the next sample
 for plants that hold the latest wrench. Only `arm` resumes control, and only while the
 odometry and the reference are fresh; arming drops the p_bar history. `disarm` stops
@@ -94,7 +103,7 @@ OK, WARN, ERROR = 0, 1, 2
 CONTROL, REPEAT, FAILSAFE, STOP = "control", "repeat", "failsafe", "stop"
 # Why an input was refused; the counters are refused_<kind>.
 REFUSAL_KINDS = ("stamp", "future", "jump", "non_finite", "quaternion", "frame", "range",
-                 "structure")
+                 "structure", "clock")
 TAU2_BRANCHES = ("root", "real_part", "vertex", "none")
 # Odometry samples kept (by index) while they wait for their reference; also the look-ahead
 # past the last answer when no clock bounds the stamps.
@@ -102,6 +111,14 @@ MAX_PENDING = 100
 # Odometry up to this many samples beyond the horizon of the latest /clock is held until the
 # clock reaches it (a reader takes /clock and odometry in no set order), not refused.
 EARLY_SAMPLES = 1
+# A step of the clock forward by more than max(MAX_CLOCK_STEP_S, MAX_CLOCK_STEP_SAMPLES h),
+# or any step back, is a jump: refused until CLOCK_CONFIRMATIONS successive clock messages
+# agree on the new time line (each at or after the previous, within the same bound), so that
+# no single forged /clock moves the horizon or trips the failsafe. A simulator publishes its
+# clock every sample (lock-step: every h, the same t_n again every republish period).
+MAX_CLOCK_STEP_S = 1.0
+MAX_CLOCK_STEP_SAMPLES = 2
+CLOCK_CONFIRMATIONS = 3
 # A repeat of the last answered sample is answered at most once per this many periods h of
 # wall time (the lock-step plant re-publishes a sample every republish_period_s, 1 s).
 REPEAT_PERIOD_SAMPLES = 1
@@ -208,6 +225,9 @@ class Supervisor:
         self._last_input_wall_s = None  # the last new odometry sample, wall s
         self._last_input_clock_ns = None  # ... on the clock (wait_for_clock)
         self._clock_wall_s = None       # when the clock last advanced, wall s
+        self._clock_step_ns = int(max(MAX_CLOCK_STEP_S, MAX_CLOCK_STEP_SAMPLES * self.h_s)
+                                  * 1e9)
+        self._clock_candidate = None    # (ns, count) of a jump's new time line, unconfirmed
         self._last_position = None      # (n, position (3,) m) of the newest odometry taken
         self._repeat_wall_s = -math.inf  # when a repeat was last answered, wall s
         self._repeat_period_s = REPEAT_PERIOD_SAMPLES * self.h_s
@@ -427,34 +447,56 @@ class Supervisor:
 
     def clock(self, ns: int, wall_s: float) -> list:
         """The newest clock (simulated time, ns). The first one lets waiting samples be
-        answered, each one the odometry held for it (the answers returned); a backward jump
-        (a restarted plant, a looped bag) restarts the law from its initial estimates,
-        forgets every sample and trips the failsafe."""
-        if self.clock_ns is not None and ns < self.clock_ns:
-            old = self.clock_ns
-            self.counters["clock_jumps"] += 1
-            self._law.reset()
-            self._refs.clear()
-            self._odom.clear()
-            self._early.clear()
-            self._window_n = None
-            self._last_answer = None
-            self._last_stepped = None
-            self._last_position = None
-            self.rejoin = None
-            self._last_input_clock_ns = ns      # the silence counts on the new time line
-            self._event("clock_jump", f"clock jumped back from {old * 1e-9:.3f} s to "
-                                      f"{ns * 1e-9:.3f} s")
-            self.trip(f"/clock jumped back from {old * 1e-9:.3f} s to {ns * 1e-9:.3f} s: "
-                      "estimates reset")
-        first = self.clock_ns is None
-        if first or ns != self.clock_ns:
+        answered (returned). A step forward within the bound (MAX_CLOCK_STEP_S) is taken; a
+        jump (back, or forward beyond the bound) is refused and counted (refused_clock)
+        until CLOCK_CONFIRMATIONS successive messages agree on the new time line, so that a
+        single forged /clock changes nothing. A confirmed jump forward is taken (the
+        odometry's gap rule then applies); a confirmed jump back (a restarted plant, a looped
+        bag) restarts the law from its initial estimates, forgets every sample and, once
+        anything was answered, trips the failsafe."""
+        old = self.clock_ns
+        if old is not None and not 0 <= ns - old <= self._clock_step_ns:
+            candidate = self._clock_candidate
+            count = candidate[1] + 1 if candidate is not None and \
+                0 <= ns - candidate[0] <= self._clock_step_ns else 1
+            self._clock_candidate = (ns, count)
+            if count < CLOCK_CONFIRMATIONS:
+                self.refuse("clock", "/clock", f"jump from {old * 1e-9:.3f} s to "
+                                               f"{ns * 1e-9:.3f} s ({count} of "
+                                               f"{CLOCK_CONFIRMATIONS} messages to take it)")
+                return []
+            if ns < old:
+                self._jump_back(old, ns)
+        self._clock_candidate = None
+        first = old is None
+        if first or ns != old:
             self._clock_wall_s = wall_s
         self.clock_ns = ns
         answers = self._answer_waiting(wall_s) if first else []
         if self._early:
             answers += self._take_early()
         return answers
+
+    def _jump_back(self, old: int, ns: int) -> None:
+        """A confirmed backward jump of the clock: the law from its initial estimates, every
+        sample forgotten, the failsafe tripped if anything was answered."""
+        answered = self._last_answer is not None
+        self.counters["clock_jumps"] += 1
+        self._law.reset()
+        self._refs.clear()
+        self._odom.clear()
+        self._early.clear()
+        self._window_n = None
+        self._last_answer = None
+        self._last_stepped = None
+        self._last_position = None
+        self.rejoin = None
+        self._last_input_clock_ns = ns      # the silence counts on the new time line
+        self._event("clock_jump", f"clock jumped back from {old * 1e-9:.3f} s to "
+                                  f"{ns * 1e-9:.3f} s")
+        if answered:
+            self.trip(f"/clock jumped back from {old * 1e-9:.3f} s to {ns * 1e-9:.3f} s: "
+                      "estimates reset")
 
     # --- the sample rule --------------------------------------------------------------------
     def _answer_waiting(self, wall_s: float) -> list:

@@ -12,6 +12,7 @@ from rosgraph_msgs.msg import Clock
 from std_srvs.srv import Trigger
 
 from conftest import DEADLINE_S, wait_future
+from rov_adaptive_control.control.supervisor import CLOCK_CONFIRMATIONS
 from rov_adaptive_control.ros import conversions as rc
 from rov_adaptive_control.ros.nodes.controller import ControllerNode
 from rov_adaptive_control.ros.nodes.reference import ReferenceNode
@@ -124,7 +125,12 @@ def test_sim_time_waits_for_clock_and_a_backward_jump_resets_safely(controller_i
     initial = c.node.law.initial_estimates()
     assert not np.array_equal(c.node.law.U, initial)
 
-    c.node._on_clock(Clock(clock=rc.sample_stamp(0, H)))   # the plant restarted
+    # The plant restarted: its sample 0 (re-published every republish period) confirms the
+    # jump at the CLOCK_CONFIRMATIONS-th /clock t_0; the ones before are refused.
+    for k in range(CLOCK_CONFIRMATIONS - 1):
+        c.node._on_clock(Clock(clock=rc.sample_stamp(0, H)))
+        assert c.node.failsafe is None and c.node.counters["refused_clock"] == k + 1
+    c.node._on_clock(Clock(clock=rc.sample_stamp(0, H)))
     assert "jumped back" in c.node.failsafe and c.node.counters["clock_jumps"] == 1
     np.testing.assert_array_equal(c.node.law.U, initial)    # estimates reset
     out = c.sample(0)                                  # the new run is accepted, at zero

@@ -15,8 +15,8 @@ import yaml
 from rov_adaptive_control.control.config import ControllerConfig
 from rov_adaptive_control.control.safety_limits import SafetyLimits
 from rov_adaptive_control.control.supervisor import (
-    CONTROL, DISARMED, EARLY_SAMPLES, ERROR, ESTIMATE_WARN_NORM, FAILSAFE, MAX_PENDING, OK,
-    REPEAT, STOP, WARN, Supervisor)
+    CLOCK_CONFIRMATIONS, CONTROL, DISARMED, EARLY_SAMPLES, ERROR, ESTIMATE_WARN_NORM,
+    FAILSAFE, MAX_PENDING, OK, REPEAT, STOP, WARN, Supervisor)
 from rov_adaptive_control.model.kinematics import GimbalLockError, pose_error
 from rov_adaptive_control.sim.closed_loop import simulate
 from rov_adaptive_control.sim.reference import make_path
@@ -528,8 +528,8 @@ def test_with_a_clock_the_reference_wait_counts_mission_time_not_wall_seconds():
     sup.clock(int(1 * H * 1e9), 0.1)
     sup.offer_odometry(1, ETA, NU, 0.1, int(1 * H * 1e9))     # waits for t_2
     assert sup.tick(600.0) == [] and sup.failsafe is None      # ten loaded minutes, t_1
-    late = int(round((1 + 2.0 / H + 1) * H * 1e9))             # 2 s + 1 sample of mission time
-    sup.clock(late, 601.0)
+    for n in range(2, round(1 + 2.0 / H + 1) + 1):           # 2 s + 1 sample of mission time
+        sup.clock(int(round(n * H * 1e9)), 601.0)
     sup.tick(601.0)
     assert sup.failsafe is not None and "reference missing: odometry 1" in sup.failsafe
     assert "mission time" in sup.failsafe
@@ -556,7 +556,8 @@ def test_with_a_clock_the_odometry_silence_counts_mission_time_not_wall_seconds(
     assert sup.arm(600.0)[0]                                    # and fresh enough to arm
     sup.clock(t_ns(1), 600.1)
     sup.offer_odometry(1, ETA, NU, 600.1, t_ns(1))                # the late sample comes
-    sup.clock(t_ns(41), 601.0)                                    # 2 s of mission time later
+    for n in range(2, 42):                                      # 2 s of mission time later
+        sup.clock(t_ns(n), 601.0)
     assert sup.tick(900.0) == [] and sup.failsafe is None       # at the limit
     sup.clock(t_ns(42), 901.0)
     assert sup.arm(901.0) == (False, "not armed: no recent odometry")
@@ -720,7 +721,8 @@ def test_nothing_is_answered_before_the_clock_and_a_backward_jump_resets_the_loo
     assert sup.clock(int(4 * H * 1e9), 0.0) == [] and sup.failsafe is None   # forward
     assert sup.clock(int(4 * H * 1e9), 0.0) == [] and sup.failsafe is None   # the same
     resets = sup.law.resets
-    sup.clock(0, 0.0)
+    for _ in range(CLOCK_CONFIRMATIONS):       # a restarted plant's t_0, re-published
+        sup.clock(0, 0.0)
     assert "/clock jumped back" in sup.failsafe and sup.counters["clock_jumps"] == 1
     assert sup.law.resets == resets + 1 and sup.last_answered is None
     # The old time line is forgotten: its windows (t_3 .. t_12 were held) and its answers;
@@ -732,6 +734,86 @@ def test_nothing_is_answered_before_the_clock_and_a_backward_jump_resets_the_loo
     assert [(a.n, a.kind) for a in answers] == [(0, FAILSAFE)]
     sup.clock(int(4 * H * 1e9), 0.0)
     assert sup.arm(0.0)[0] and feed(sup, 4)[0].kind == CONTROL
+
+
+def on_the_clock(n_last=5):
+    """A supervisor with wait_for_clock that answered samples 0..n_last, the clock at each."""
+    events = []
+    sup = Supervisor(ScriptedLaw(), H, SafetyLimits(clock_timeout_s=1e3), wait_for_clock=True,
+                     on_event=lambda kind, message: events.append((kind, message)))
+    for n in range(n_last + 1):
+        sup.clock(t_ns(n), 0.0)
+        assert feed(sup, n)[-1].kind == CONTROL
+    return sup, events
+
+
+@pytest.mark.parametrize("forged_n", [-5, 10_000, 5 + 21, 4])
+def test_a_single_forged_clock_is_refused_and_changes_nothing(forged_n):
+    """A jump back, or forward beyond max(MAX_CLOCK_STEP_S, 2 h) (1 s = 20 samples), is
+    refused and counted; the real clock's next message is taken as if none had come: no
+    horizon moved, no failsafe, no reset."""
+    sup, events = on_the_clock()
+    resets = sup.law.resets
+    assert sup.clock(t_ns(forged_n), 1.0) == []
+    assert sup.clock_ns == t_ns(5) and sup.counters["refused_clock"] == 1
+    assert events[-1][0] == "refused" and "jump from 0.250 s" in events[-1][1]
+    assert sup.offer_odometry(7, ETA, NU, 1.0) == []        # the horizon is t_5 + 1 sample
+    assert sup.counters["refused_future"] == 1
+    sup.clock(t_ns(6), 1.0)
+    assert feed(sup, 6)[-1].kind == CONTROL
+    assert sup.failsafe is None and sup.law.resets == resets
+    assert sup.counters["clock_jumps"] == 0
+
+
+def test_clock_steps_within_the_bound_are_taken():
+    sup, _ = on_the_clock()
+    sup.clock(t_ns(5 + 20), 1.0)                            # 1 s forward: the bound
+    assert sup.clock_ns == t_ns(25) and sup.counters["refused_clock"] == 0
+    sup.clock(t_ns(25), 2.0)                                # the same again (a re-publish)
+    assert sup.clock_ns == t_ns(25) and sup.counters["refused_clock"] == 0
+
+
+def test_a_jump_confirmed_by_the_messages_after_it_is_taken():
+    """A real jump persists: CLOCK_CONFIRMATIONS successive messages on the new time line
+    (each at or after the previous, within the bound). Forward: the clock moves; back (a
+    restarted plant): reset and failsafe. A real message between breaks the chain."""
+    sup, _ = on_the_clock()
+    sup.clock(t_ns(100), 1.0)
+    sup.clock(t_ns(6), 1.0)                                 # the real clock: chain broken
+    sup.clock(t_ns(100), 1.0)
+    sup.clock(t_ns(101), 1.0)
+    assert sup.clock_ns == t_ns(6) and sup.counters["refused_clock"] == 3
+    sup.clock(t_ns(102), 1.0)                               # the third in a row
+    assert sup.clock_ns == t_ns(102) and sup.failsafe is None
+    for k in range(CLOCK_CONFIRMATIONS):
+        sup.clock(t_ns(k), 2.0)
+        assert (sup.failsafe is None) == (k < CLOCK_CONFIRMATIONS - 1)
+    assert "/clock jumped back" in sup.failsafe and sup.counters["clock_jumps"] == 1
+
+
+def test_a_jump_back_before_anything_was_answered_trips_nothing():
+    """A forged clock before the real one (say, far ahead): the real clock is then a jump
+    back, confirmed by its next messages, and nothing was controlled: no failsafe, so no
+    forged message locks the controller out at start."""
+    sup = Supervisor(ScriptedLaw(), H, wait_for_clock=True)
+    sup.clock(t_ns(10_000), 0.0)
+    for n in range(CLOCK_CONFIRMATIONS):
+        sup.clock(t_ns(n), 0.0)
+    assert sup.clock_ns == t_ns(CLOCK_CONFIRMATIONS - 1) and sup.failsafe is None
+    n = CLOCK_CONFIRMATIONS - 1
+    assert feed(sup, n)[-1].kind == CONTROL
+
+
+def test_a_refused_clock_does_not_feed_the_stopped_clock_watchdog():
+    """Forged clocks that are refused are no advance: clock_timeout_s still trips."""
+    sup = Supervisor(ScriptedLaw(), H, SafetyLimits(clock_timeout_s=30.0),
+                     wait_for_clock=True)
+    sup.clock(0, 0.0)
+    feed(sup, 0)
+    for wall_s in range(1, 40):
+        sup.clock(t_ns(10_000 + 30 * wall_s), float(wall_s))   # far ahead, never chained
+    sup.tick(40.0)
+    assert sup.failsafe is not None and "/clock still" in sup.failsafe
 
 
 def test_before_step_runs_at_each_law_step_and_may_swap_the_law():

@@ -32,8 +32,13 @@ Onboard mode (sample_source = timer, control/onboard.py): instead of odometry st
 grid, the node's own timer at 1/h (its ROS clock: /clock with use_sim_time) takes the latest
 odometry within max_odometry_age_s, stamped anywhere, as sample n = round(t / h); counted in
 the diagnostics (onboard_*). Lock-step grid mode stays the default.
-With use_sim_time nothing is answered before the first /clock (WARN "waiting for /clock"); a
-backward jump of /clock resets the loop (failsafe, initial estimates, history cleared).
+With use_sim_time nothing is answered before the first /clock (WARN "waiting for /clock");
+/clock has one writer (single_writer.py: while the graph shows more, every /clock is refused
+and /diagnostics is ERROR naming them), a jump of it (back, or forward beyond a bound) is
+refused until confirmed by the messages after it (the supervisor's clock rule), and a
+confirmed backward jump resets the loop (failsafe, initial estimates, history cleared).
+rclpy's own /clock subscription (the node's ROS clock: the onboard sample timer, message
+stamps) is not filtered.
 lock_safety_limits (read-only) makes tau_max, the timeouts and the input ranges read-only;
 lock_gains (read-only) refuses every set of the gains that can destabilise the law (design,
 K_p, K_v, M_lower, gamma, tau2_rule). Use both on a vehicle in the water, where a wrong
@@ -206,7 +211,9 @@ class ControllerNode(Node):
                                                       "applied wrench"),
                         "wrench": WriterWatch(self, self.wrench_pub, "wrench")}
         if self.use_sim_time:
-            self.clock_sub = subscription(self, ClockMsg, "/clock", self._on_clock, CLOCK_QOS)
+            self.clock_sub = subscription(self, ClockMsg, "/clock", self._on_clock_message,
+                                          CLOCK_QOS)
+            self.writers["clock"] = WriterWatch(self, self.clock_sub, "clock")
         self.arm_srv = self.create_service(Trigger, "~/arm", self._on_arm)
         self.disarm_srv = self.create_service(Trigger, "~/disarm", self._on_disarm)
         # One period h: a stale input gives the zero wrench within its timeout plus h.
@@ -397,6 +404,10 @@ class ControllerNode(Node):
     # --- inputs ---------------------------------------------------------------------------
     def _refuse(self, what: str, exc: ValueError) -> None:
         self.supervisor.refuse(getattr(exc, "kind", "structure"), what, str(exc))
+
+    def _on_clock_message(self, msg: ClockMsg, info) -> None:
+        if self._admitted("clock", info):
+            self._on_clock(msg)
 
     def _on_clock(self, msg: ClockMsg) -> None:
         first = self.supervisor.clock_ns is None

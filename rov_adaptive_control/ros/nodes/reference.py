@@ -20,7 +20,9 @@ Topics (frames world_ned / base_link_frd):
   /diagnostics           status `reference_path` once a second (steady clock): the path,
                          the last sample, published / skipped / refused counts; WARN while
                          waiting for /clock or after a skipped or refused /clock within the
-                         last RECENT_WINDOW_S (rov_adaptive_control.health).
+                         last RECENT_WINDOW_S (rov_adaptive_control.health); ERROR while
+                         /clock has more than one writer (single_writer.py: every /clock is
+                         refused then), naming them.
 
 Timing: with use_sim_time = true it follows /clock: every Clock message t_n (on the sample grid)
 publishes the reference and the window for n. Otherwise a wall timer at 1/h publishes sample
@@ -46,6 +48,7 @@ from rov_adaptive_control.health import RECENT_WINDOW_S, RecentCounts
 from rov_adaptive_control.ros import conversions as rc
 from rov_adaptive_control.ros.endpoints import publisher, subscription
 from rov_adaptive_control.ros.start_gate import StartGate
+from rov_adaptive_control.ros.writer_watch import WriterWatch
 from rov_adaptive_control.parameters.reference import REFERENCE_PATH
 from rov_adaptive_control.sim.reference import make_path
 from rov_adaptive_control.sim.reference.hold import Spliced, StopAndHold
@@ -96,8 +99,13 @@ class ReferenceNode(Node):
                                            (self.window_pub, p["min_window_subscribers"])),
                                     self._on_clock if self.follows_clock
                                     else self.publish_sample)
+        self.clock_watch = None
         if self.follows_clock:
-            self.clock_sub = subscription(self, Clock, "/clock", self._on_clock, CLOCK_QOS)
+            self.clock_sub = subscription(self, Clock, "/clock", self._on_clock_message,
+                                          CLOCK_QOS)
+            # One writer of /clock (single_writer.py): a second one (any local process) is
+            # refused whole, ERROR in /diagnostics naming every writer.
+            self.clock_watch = WriterWatch(self, self.clock_sub, "clock")
             self.timer = None
         else:
             self._tick = 0
@@ -129,6 +137,13 @@ class ReferenceNode(Node):
         self.ref_pub.publish(rc.reference_to_odometry(stamp, samples[0]))
         self.published += 1
         self.last_n = n
+
+    def _on_clock_message(self, msg: Clock, info) -> None:
+        if self.clock_watch.admit(info):
+            self._on_clock(msg)
+        else:
+            self.get_logger().warn(f"/clock refused: {self.clock_watch.rule.note()}",
+                                   throttle_duration_sec=5.0)
 
     def _on_clock(self, msg: Clock) -> None:
         if not self.start_gate.passes(msg):
@@ -227,13 +242,21 @@ class ReferenceNode(Node):
             if self.recent.recent(key, count, now):
                 notes.append(f"{count} {key}, the last within {RECENT_WINDOW_S:g} s")
         level = DiagnosticStatus.WARN if notes else DiagnosticStatus.OK
+        writers = []
+        if self.clock_watch is not None:
+            self.clock_watch.poll()
+            rule = self.clock_watch.rule
+            if rule.conflict:
+                level = DiagnosticStatus.ERROR
+                notes.insert(0, rule.note() + ": refused, no reference follows it")
+            writers = [(f"clock_{key}", value) for key, value in rule.counters.items()]
         items = [("path", self.path_name), ("source", self.source),
                  ("switches", self.switches), ("paths_refused", self.paths_refused),
                  ("h_s", rc.fmt(self.h_s)),
                  ("following_clock", self.follows_clock),
                  ("last_sample", -1 if self.last_n is None else self.last_n),
                  ("published", self.published), ("skipped", self.skipped),
-                 ("clock_refused", self.clock_refused)]
+                 ("clock_refused", self.clock_refused)] + writers
         return rc.status("reference_path", level, "; ".join(notes) or "ok", items)
 
     def _publish_diagnostics(self) -> None:
