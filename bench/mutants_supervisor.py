@@ -128,6 +128,14 @@ MUTATIONS = [
     ("sup_clock_stall_rule_removed", "watchdog: stopped clock not seen", [
         (SUPERVISOR, "elif stalled > limits.clock_timeout_s:", "elif False:"),
     ]),
+    ("sup_clock_jump_taken_at_once", "clock: a jump taken without confirmation", [
+        (SUPERVISOR, "            if count < CLOCK_CONFIRMATIONS:", "            if False:"),
+    ]),
+    ("sup_clock_jump_back_before_answers_trips", "clock: a jump back before any answer "
+     "trips", [
+        (SUPERVISOR, "        if answered:\n            self.trip(f\"/clock jumped back",
+         "        if True:\n            self.trip(f\"/clock jumped back"),
+    ]),
     ("sup_arm_clock_not_checked", "arm: clock not checked", [
         (SUPERVISOR, '        if self.waiting_for_clock:\n            return "waiting for /clock"',
          '        if False:\n            return "waiting for /clock"'),
