@@ -246,21 +246,22 @@ MUTATIONS = [
         (SUPERVISOR, "        if self.waiting_for_clock:\n            return answers",
          "        if False:\n            return answers"),
     ]),
-    ("sup_clock_lt_flipped_to_le", "clock: < flipped to <=", [
-        (SUPERVISOR, "if self.clock_ns is not None and ns < self.clock_ns:",
-         "if self.clock_ns is not None and ns <= self.clock_ns:"),
+    ("sup_clock_step_bound_le_flipped_to_lt", "clock: a step at the bound refused", [
+        (SUPERVISOR, "if old is not None and not 0 <= ns - old <= self._clock_step_ns:",
+         "if old is not None and not 0 <= ns - old < self._clock_step_ns:"),
     ]),
     ("sup_clock_jump_law_not_reset", "clock jump: law not reset", [
-        (SUPERVISOR, "            self._law.reset()\n",
+        (SUPERVISOR, "        self._law.reset()\n",
          ""),
     ]),
     ("sup_clock_jump_references_kept", "clock jump: references kept", [
-        (SUPERVISOR, "            self._refs.clear()\n",
-         ""),
+        (SUPERVISOR, "        self._refs.clear()\n        self._odom.clear()\n        "
+                     "self._window_n = None\n",
+         "        self._odom.clear()\n        self._window_n = None\n"),
     ]),
     ("sup_clock_jump_last_answer_kept", "clock jump: last answer kept", [
-        (SUPERVISOR, "            self._window_n = None\n            self._last_answer = None\n",
-         "            self._window_n = None\n"),
+        (SUPERVISOR, "        self._window_n = None\n        self._last_answer = None\n",
+         "        self._window_n = None\n"),
     ]),
     ("sup_jump_rule_removed", "motion rule: a position that jumped beyond max_speed_m_s "
      "accepted", [
