@@ -237,7 +237,8 @@ def test_odometry_taken_before_its_clock_is_held_until_the_clock_reaches_it():
 def test_held_odometry_is_forgotten_when_the_clock_jumps_back():
     sup, _ = clocked(10)
     sup.offer_odometry(12, ETA, NU, 0.0)
-    sup.clock(0, 0.0)                                   # a restarted plant: a new time line
+    for _ in range(CLOCK_CONFIRMATIONS):                # a restarted plant: a new time line
+        sup.clock(0, 0.0)
     assert "/clock jumped back" in sup.failsafe
     sup.clock(int(round(12 * H * 1e9)), 0.0)
     assert sup.last_answered is None and sup.law.steps[-1] == 10
@@ -757,7 +758,8 @@ def test_a_single_forged_clock_is_refused_and_changes_nothing(forged_n):
     assert sup.clock(t_ns(forged_n), 1.0) == []
     assert sup.clock_ns == t_ns(5) and sup.counters["refused_clock"] == 1
     assert events[-1][0] == "refused" and "jump from 0.250 s" in events[-1][1]
-    assert sup.offer_odometry(7, ETA, NU, 1.0) == []        # the horizon is t_5 + 1 sample
+    # the horizon is t_5 + 1 sample (+ EARLY_SAMPLES held, not refused)
+    assert sup.offer_odometry(7 + EARLY_SAMPLES, ETA, NU, 1.0) == []
     assert sup.counters["refused_future"] == 1
     sup.clock(t_ns(6), 1.0)
     assert feed(sup, 6)[-1].kind == CONTROL
