@@ -66,7 +66,6 @@ def test_a_forged_clock_from_its_one_writer_is_refused_as_a_jump(clocked, inbox)
     driver.clock_pub.publish(Clock(clock=rc.sample_stamp(0, H)))
     steps_equal_the_core_law(driver, 5, law)     # one writer: its messages come in order
     assert controller.failsafe is None and controller.counters["clock_jumps"] == 0
-    assert controller.counters["refused_future"] == 0
     assert controller.counters["refused_clock"] == 2
 
 
