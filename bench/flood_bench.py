@@ -176,9 +176,11 @@ def run(kind: str, duration_s: float, rate_hz: float, pythonpath: str) -> dict:
         for _ in range(20):
             executor.spin_once(timeout_sec=0.05)
         plant, ctrl = seen["plant"], seen["controller"]
-        if plant is None or plant.get("finished") != "True" or cpu1 is None:
-            raise RuntimeError(f"rov-mission exited {mission.returncode}: no final plant "
-                               f"status or no CPU reading: {err[-2000:]}")
+        # The plant's final status can be missed by the probe on a loaded machine (the run
+        # ends with it): the last one seen then gives the figures up to its time.
+        if plant is None or int(plant.get("steps", 0)) == 0 or cpu1 is None:
+            raise RuntimeError(f"rov-mission exited {mission.returncode}: no plant status "
+                               f"with steps or no CPU reading: {err[-2000:]}")
         steps = int(plant["steps"])
         return {"late_fraction": int(plant["late_wrenches"]) / steps,
                 "controller_cpu_core": (cpu1 - cpu0) / (wall1 - wall0),
@@ -186,7 +188,9 @@ def run(kind: str, duration_s: float, rate_hz: float, pythonpath: str) -> dict:
                 "failsafe_trips": int(ctrl["failsafe_trips"]) if ctrl else None,
                 "repeats": int(ctrl["repeats"]) if ctrl else None,
                 "refused_future": int(ctrl.get("refused_future", 0)) if ctrl else None,
-                "sent": sent, "mission_exit": mission.returncode}
+                "sent": sent, "mission_exit": mission.returncode,
+                "final_status": plant.get("finished") == "True",
+                "load_average": list(os.getloadavg())}
 
 
 def main() -> None:
@@ -205,6 +209,7 @@ def main() -> None:
         flooder(args.flood_child, args.rate_hz)
         return
     result = {"cores": os.cpu_count(), "load_average_start": list(os.getloadavg()),
+              "host_load_note": "load averages are of the whole machine (shared)",
               "h_s": H_S, "rate_hz": args.rate_hz, "mission_s": args.duration,
               "code": args.pythonpath or str(HERE.parent),
               "targets": {"late_fraction": 0.01, "controller_cpu_core": 0.5}}

@@ -11,6 +11,7 @@ i.e. the simulated /clock). A stamp is mapped back to its sample index n with
 `rov_adaptive_control.sim.closed_loop.simulate` computes it, never taken from the nanoseconds.
 """
 import math
+import struct
 
 import numpy as np
 
@@ -75,7 +76,23 @@ def sample_stamp(n: int, h_s: float) -> Time:
 def sample_index(stamp: Time, h_s: float, tolerance_s: float = 1e-6) -> int:
     """n with |stamp - n h| <= tolerance_s; ValueError when the stamp is off the sample grid
     (e.g. a publisher running at another h)."""
-    t_s = stamp_to_seconds(stamp)
+    return sample_index_ns(stamp_to_ns(stamp), h_s, tolerance_s)
+
+
+def header_stamp_ns(raw: bytes) -> int:
+    """The header stamp, ns, of a serialized (CDR) message whose first field is a
+    std_msgs/Header (Odometry, WrenchStamped...), read without deserializing it: after the
+    4-byte encapsulation (its second byte: 1 little-endian, 0 big-endian) come stamp.sec
+    (int32) and stamp.nanosec (uint32). InputError ("structure") for anything else."""
+    if len(raw) < 12 or raw[0] != 0 or raw[1] not in (0, 1):
+        raise InputError("structure", f"not a CDR message with a header ({len(raw)} bytes)")
+    sec, nanosec = struct.unpack_from("<iI" if raw[1] else ">iI", raw, 4)
+    return sec * NS_PER_S + nanosec
+
+
+def sample_index_ns(t_ns: int, h_s: float, tolerance_s: float = 1e-6) -> int:
+    """sample_index of a stamp given in ns."""
+    t_s = t_ns / NS_PER_S
     n = int(round(t_s / h_s))
     if n < 0 or abs(t_s - n * h_s) > tolerance_s:
         raise InputError("stamp", f"stamp {t_s!r} s is not a sample time n h of h = {h_s!r} s "

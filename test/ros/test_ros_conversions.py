@@ -19,6 +19,27 @@ def test_stamps_map_back_to_sample_indices():
         rc.seconds_to_stamp(-1.0)
 
 
+def test_the_header_stamp_is_read_from_the_serialized_bytes():
+    """The controller refuses a flood's odometry on the stamp of its bytes, before any
+    deserialization: the same stamp as the message's, little- or big-endian CDR."""
+    import struct
+
+    from rclpy.serialization import serialize_message
+
+    for n in (0, 1, 7, 123_456, 10**9):
+        stamp = rc.sample_stamp(n, 0.05)
+        for msg in (rc.state_to_odometry(stamp, np.zeros(6), np.zeros(6)),
+                    rc.tau_to_wrench(stamp, np.ones(6))):
+            raw = serialize_message(msg)
+            assert rc.header_stamp_ns(raw) == rc.stamp_to_ns(stamp)
+            assert rc.sample_index_ns(rc.header_stamp_ns(raw), 0.05) == n
+            big = b"\x00\x00\x00\x00" + struct.pack(">iI", stamp.sec, stamp.nanosec)
+            assert rc.header_stamp_ns(big) == rc.stamp_to_ns(stamp)
+    for bad in (b"", b"\x00\x01\x00\x00\x01", b"\x07\x01" + bytes(10), b"\x00\x09" + bytes(10)):
+        with pytest.raises(ValueError):
+            rc.header_stamp_ns(bad)
+
+
 def test_odometry_round_trip_frames_and_covariance():
     eta = np.array([1.0, -2.0, 5.0, 0.1, -0.2, 3.0])
     nu = np.array([0.5, 0.1, -0.2, 0.01, 0.02, -0.03])

@@ -81,6 +81,7 @@ from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.serialization import deserialize_message
 from rosgraph_msgs.msg import Clock as ClockMsg
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
@@ -198,8 +199,10 @@ class ControllerNode(Node):
         self._last_thruster_command = None  # (n, JointState) of the last answer
         self.applied_sub = subscription(self, WrenchStamped, g("applied_wrench_topic"),
                                         self._on_applied_wrench_message, STREAM_QOS)
+        # Raw (serialized) odometry: the stamp is read from the bytes and a sample the
+        # supervisor would drop whatever its content is never deserialized (a flood's cost).
         self.odom_sub = subscription(self, Odometry, g("odometry_topic"),
-                                     self._on_odometry_message, STREAM_QOS)
+                                     self._on_odometry_message, STREAM_QOS, raw=True)
         self.window_sub = subscription(self, MultiDOFJointTrajectory, g("window_topic"),
                                        self._on_window_message, STATE_QOS)
         # One writer per stream (single_writer.py): each input, and the output, whose second
@@ -434,9 +437,26 @@ class ControllerNode(Node):
         if self._admitted("applied wrench", info):
             self._on_applied_wrench(msg)
 
-    def _on_odometry_message(self, msg: Odometry, info) -> None:
-        if self._admitted("odometry", info):
-            self._on_odometry(msg)
+    def _on_odometry_message(self, raw: bytes, info) -> None:
+        """Serialized odometry from its one writer: refused or dropped on its stamp alone
+        where it can be (stale, a repeat inside its period, beyond the horizon), before the
+        deserialization that costs most of a message (docs/benchmarks.md, flood_bench)."""
+        if not self._admitted("odometry", info):
+            return
+        if self.onboard is None:
+            try:
+                n = rc.sample_index_ns(rc.header_stamp_ns(raw), self.h_s)
+            except ValueError as exc:
+                self._refuse("odometry", exc)
+                return
+            if not self.supervisor.odometry_wanted(n, self._wall_s(), self._now_ns()):
+                return                  # counted
+        try:
+            msg = deserialize_message(raw, Odometry)
+        except Exception as exc:       # noqa: BLE001 - any undecodable bytes are a refusal
+            self._refuse("odometry", ValueError(f"cannot deserialize: {exc}"))
+            return
+        self._on_odometry(msg, None if self.onboard is not None else n)
 
     def _on_window(self, msg: MultiDOFJointTrajectory) -> None:
         supervisor = self.supervisor
@@ -475,16 +495,19 @@ class ControllerNode(Node):
         if self.supervisor.odometry_wanted(n, wall_s, now_ns):
             self._publish(self.supervisor.offer_odometry(n, eta_m, nu_m, wall_s, now_ns))
 
-    def _on_odometry(self, msg: Odometry) -> None:
+    def _on_odometry(self, msg: Odometry, wanted_n=None) -> None:
+        """An odometry message; wanted_n: its sample, already found wanted on its stamp."""
         if self.onboard is not None:
             self._offer_onboard(msg)
             return
         supervisor = self.supervisor
         wall_s, now_ns = self._wall_s(), self._now_ns()
         try:
-            n = rc.sample_index(msg.header.stamp, self.h_s)
-            if not supervisor.odometry_wanted(n, wall_s, now_ns):
-                return                  # counted; not worth converting
+            n = wanted_n
+            if n is None:
+                n = rc.sample_index(msg.header.stamp, self.h_s)
+                if not supervisor.odometry_wanted(n, wall_s, now_ns):
+                    return              # counted; not worth converting
             eta_m, nu_m = rc.odometry_to_state(msg)
         except ValueError as exc:
             self._refuse("odometry", exc)
