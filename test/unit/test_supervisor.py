@@ -793,6 +793,18 @@ def test_a_jump_confirmed_by_the_messages_after_it_is_taken():
     assert "/clock jumped back" in sup.failsafe and sup.counters["clock_jumps"] == 1
 
 
+def test_a_confirmed_jump_back_forgets_the_old_time_lines_references():
+    """After a restarted plant's clock the references held for t_5 .. t_14 of the old run
+    are not those of the new one: its odometry 5 waits for a window of its own."""
+    sup, _ = on_the_clock(5)
+    for _ in range(CLOCK_CONFIRMATIONS):
+        sup.clock(0, 1.0)
+    for n in range(1, 6):
+        sup.clock(t_ns(n), 1.0)
+    assert sup.offer_odometry(5, ETA, NU, 1.0) == []
+    assert [a.n for a in sup.offer_references(window(5), 5, 1.0)] == [5]
+
+
 def test_a_jump_back_before_anything_was_answered_trips_nothing():
     """A forged clock before the real one (say, far ahead): the real clock is then a jump
     back, confirmed by its next messages, and nothing was controlled: no failsafe, so no
