@@ -23,6 +23,7 @@ REGRESSOR = "rov_adaptive_control/model/regressor.py"
 FOSSEN = "rov_adaptive_control/model/fossen.py"
 PARAMS = "rov_adaptive_control/model/vehicle.py"
 PLANT = "rov_adaptive_control/sim/plant.py"
+FINITE = "rov_adaptive_control/finite.py"
 RK4 = "rov_adaptive_control/sim/integrators.py"
 BASE = "rov_adaptive_control/sim/reference/base.py"
 TIMING = "rov_adaptive_control/sim/reference/timing.py"
@@ -213,6 +214,10 @@ MUTATIONS = [
          "        eta_m = self.eta + np.asarray(noise.sigma_eta) * self._rng.standard_normal(6)"),
         (PLANT, "nu_m = self.nu + np.asarray(noise.sigma_nu) * self._rng.standard_normal(6)",
          "nu_m = self.nu + np.asarray(noise.sigma_nu) * nu_draw"),
+    ]),
+    ("plant_finite_check_short", "the plant's finiteness check of its wrench and state skips "
+     "the last entry (a NaN in N or r, or in the last velocity, passes)", [
+        (FINITE, "for i in range(v.shape[0]):", "for i in range(v.shape[0] - 1):"),
     ]),
     ("noise_sigma_nu", "sigma_nu 0.01 rad/s on the rates instead of 0.001", [
         (PARAMS, "sigma_nu: tuple = (0.01, 0.01, 0.01, 0.001, 0.001, 0.001)",

@@ -18,7 +18,7 @@ from pathlib import Path
 PACKAGE_DIR = Path(__file__).resolve().parent
 # The layers whose modules hold kernels: a kernel compiled in one file may inline kernels of
 # the others.
-KERNEL_SOURCES = ("compilation.py", "products.py", "model", "control", "sim")
+KERNEL_SOURCES = ("compilation.py", "products.py", "finite.py", "model", "control", "sim")
 
 
 def kernel_sources_digest() -> str:

@@ -7,12 +7,12 @@ substeps at one mass configuration, in the ocean current of sim.current (linear 
 the sample, between its values at t_n and t_(n+1)).
 """
 import bisect
-import contextlib
 import functools
 
 import numpy as np
 
 from rov_adaptive_control import compilation
+from rov_adaptive_control.finite import all_finite
 from rov_adaptive_control.model.fossen import RigidBody
 from rov_adaptive_control.model.kinematics import (euler_to_quaternion, gimbal_lock_error,
                                                    quaternion_to_euler, wrap)
@@ -22,8 +22,9 @@ from rov_adaptive_control.sim.current import CurrentParams, OceanCurrent
 from rov_adaptive_control.sim.integrators import rk4_sample
 
 # Run as Python (numba disabled) the kernel computes on numpy scalars, which warn where the
-# compiled kernel silently gives inf or NaN (a diverging run); both stay silent.
-_QUIET_FLOATS = (contextlib.nullcontext if compilation.ENABLED else
+# compiled kernel silently gives inf or NaN (a diverging run); both stay silent (compiled, no
+# context is entered: None).
+_QUIET_FLOATS = (None if compilation.ENABLED else
                  functools.partial(np.errstate, over="ignore", invalid="ignore", divide="ignore"))
 
 # A substep whose start lies within this fraction of h before an event time counts as
@@ -169,7 +170,7 @@ class PlantSimulator:
         cannot be integrated: gimbal lock at a stage or a non-finite result.
         """
         tau = np.ascontiguousarray(tau, dtype=float)
-        if tau.shape != (6,) or not np.isfinite(tau).all():
+        if tau.shape != (6,) or not all_finite(tau):
             raise ValueError(f"tau must be a finite (6,) wrench, got {tau!r}")
         self.applied_wrench = tau
         substeps = self.params.substeps
@@ -188,14 +189,18 @@ class PlantSimulator:
         for index, count in self._substep_runs(t_n, dt, substeps):
             self._applied_events = max(self._applied_events, index)
             x_next = np.empty(x.shape[0])
-            with _QUIET_FLOATS():
-                ok = rk4_sample(x, tau, v_c + (done * dt) * v_c_dot if done else v_c, v_c_dot,
-                                *self._terms[index], dt, count, x_next)
+            arguments = (x, tau, v_c + (done * dt) * v_c_dot if done else v_c, v_c_dot,
+                         *self._terms[index], dt, count, x_next)
+            if _QUIET_FLOATS is None:
+                ok = rk4_sample(*arguments)
+            else:
+                with _QUIET_FLOATS():
+                    ok = rk4_sample(*arguments)
             if not ok:
                 raise StateLost(t_n, str(gimbal_lock_error(float(x_next[4]))))
             x = x_next
             done += count
-        if not np.isfinite(x).all():
+        if not all_finite(x):
             raise StateLost(t_n, f"the integrated state is not finite: {x.tolist()}")
         if quaternion:
             self.q, self.nu = x[3:7], x[7:]

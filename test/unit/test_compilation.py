@@ -28,7 +28,7 @@ PACKAGE_DIR = Path(rov_adaptive_control.__file__).resolve().parent
 _names = itertools.count()
 
 # One file of each entry of KERNEL_SOURCES (a nested directory too), by path in the package.
-KERNEL_FILES = ("compilation.py", "products.py", "model/kinematics.py", "model/fossen.py",
+KERNEL_FILES = ("compilation.py", "products.py", "finite.py", "model/kinematics.py", "model/fossen.py",
                 "control/dac.py", "control/tracking.py", "sim/integrators.py",
                 "sim/reference/base.py")
 # Files outside KERNEL_SOURCES: their kernels-free code does not key the cache.
@@ -71,8 +71,8 @@ def flip_a_byte(path: Path) -> None:
 
 
 def test_the_kernel_sources_are_the_layers_that_hold_kernels():
-    assert set(compilation.KERNEL_SOURCES) == {"compilation.py", "products.py", "model",
-                                               "control", "sim"}
+    assert set(compilation.KERNEL_SOURCES) == {"compilation.py", "products.py", "finite.py",
+                                               "model", "control", "sim"}
     for entry in compilation.KERNEL_SOURCES:
         assert (PACKAGE_DIR / entry).exists(), entry
     for name in KERNEL_FILES + OTHER_FILES:

@@ -1,5 +1,6 @@
 """Reference paths: analytic derivatives, v_r, the paper mission's geometry (note,
 'The "paper mission" scenario'), the helix and the lawnmower survey, parameter checks."""
+import dataclasses
 import math
 
 import numpy as np
@@ -9,6 +10,7 @@ from rov_adaptive_control.model.kinematics import GimbalLockError, J
 from rov_adaptive_control.sim.reference import (
     Helix, HelixParams, LawnmowerParams, LawnmowerSurvey, PaperMission, PaperMissionParams,
     ReferencePath, make_path)
+from rov_adaptive_control.sim.reference.base import ReferenceSample
 from rov_adaptive_control.sim.reference.timing import (
     ramp_distance, ramp_distance_many, ramp_speed, ramp_speed_many, ramp_time_at_distance,
     smoothstep, smoothstep_derivative, smoothstep_derivative_many, smoothstep_many)
@@ -355,7 +357,12 @@ def test_sample_many_is_sample_at_every_time(name):
 
 def test_reference_table_is_read_only():
     table = Helix().sample_many([0.0, 1.0])
-    for array in (table.t_s, table.eta_r, table.eta_r_dot, table.v_r, table.sample(1).v_r):
+    row = table.sample(1)
+    assert isinstance(row, ReferenceSample) and row.t_s == 1.0
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        row.t_s = 2.0
+    for array in (table.t_s, table.eta_r, table.eta_r_dot, table.v_r, row.eta_r,
+                  row.eta_r_dot, row.v_r):
         with pytest.raises(ValueError):
             array[0] = 1.0
 

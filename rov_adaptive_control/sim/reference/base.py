@@ -39,6 +39,15 @@ class ReferenceSample:
         for name in ("eta_r", "eta_r_dot", "v_r"):
             getattr(self, name).setflags(write=False)
 
+    @classmethod
+    def of_read_only(cls, t_s: float, eta_r, eta_r_dot, v_r) -> "ReferenceSample":
+        """The sample of arrays that are read-only already (rows of a ReferenceTable): the
+        same object as the constructor's, without __post_init__ setting their flags again
+        (a simulation takes one per sample, where that was a twentieth of its time)."""
+        sample = object.__new__(cls)
+        sample.__dict__.update(t_s=t_s, eta_r=eta_r, eta_r_dot=eta_r_dot, v_r=v_r)
+        return sample
+
 
 @dataclass(frozen=True)
 class ReferenceTable:
@@ -61,8 +70,8 @@ class ReferenceTable:
 
     def sample(self, n: int) -> ReferenceSample:
         """Row n as the ReferenceSample that ReferencePath.sample(t_s[n]) returns."""
-        return ReferenceSample(float(self.t_s[n]), self.eta_r[n], self.eta_r_dot[n],
-                               self.v_r[n])
+        return ReferenceSample.of_read_only(
+            float(self.t_s[n]), self.eta_r[n], self.eta_r_dot[n], self.v_r[n])
 
 
 class ReferencePath(abc.ABC):
