@@ -215,6 +215,11 @@ MUTATIONS = [
         (PLANT, "nu_m = self.nu + np.asarray(noise.sigma_nu) * self._rng.standard_normal(6)",
          "nu_m = self.nu + np.asarray(noise.sigma_nu) * nu_draw"),
     ]),
+    ("plant_event_run_first_substep", "a sample counts as one run of masses when its first "
+     "substep has none due (an event due at a later substep waits a sample)", [
+        (PLANT, "if first == len(starts) or t_n + (substeps - 1) * dt < starts[first]:",
+         "if first == len(starts) or t_n < starts[first]:"),
+    ]),
     ("plant_finite_check_short", "the plant's finiteness check of its wrench and state skips "
      "the last entry (a NaN in N or r, or in the last velocity, passes)", [
         (FINITE, "for i in range(v.shape[0]):", "for i in range(v.shape[0] - 1):"),

@@ -130,11 +130,13 @@ class PlantSimulator:
 
         Substep k starts at t_n + k dt and uses the masses in force then. The index is
         monotonic in t, so equal indices at the first and last starts mean one run: the
-        usual case, checked with two look-ups instead of one per substep.
+        usual case, checked with one look-up and the next event's start instead of a look-up
+        per substep.
         """
-        first = self.configuration_index(t_n)
-        if first == self.configuration_index(t_n + (substeps - 1) * dt):
-            return [(first, substeps)]
+        starts = self._event_starts_s
+        first = bisect.bisect_right(starts, t_n)      # configuration_index(t_n)
+        if first == len(starts) or t_n + (substeps - 1) * dt < starts[first]:
+            return ((first, substeps),)     # no event starts before the last substep's start
         runs = []
         for k in range(substeps):
             index = self.configuration_index(t_n + k * dt)
