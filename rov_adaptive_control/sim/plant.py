@@ -87,6 +87,9 @@ class PlantSimulator:
         self.n = 0
         self.eta = np.array(eta0, dtype=float)
         self.nu = np.zeros(6) if nu0 is None else np.array(nu0, dtype=float)
+        # [eta, nu] (12,) of the last Euler-angle step, of which eta and nu are views (the
+        # next step starts from it without concatenating them again); None before.
+        self._x = None
         # The unit quaternion [w, x, y, z] of the attitude (the integrated state when
         # attitude == "quaternion"; else None).
         self.q = euler_to_quaternion(*self.eta[3:6]) if attitude == "quaternion" else None
@@ -179,8 +182,10 @@ class PlantSimulator:
         dt = self.h_s / substeps
         t_n = self.t_s
         quaternion = self.q is not None
-        x = np.concatenate([self.eta[:3], self.q, self.nu] if quaternion
-                           else [self.eta, self.nu])
+        x = self._x
+        if quaternion or x is None or self.eta.base is not x or self.nu.base is not x:
+            x = np.concatenate([self.eta[:3], self.q, self.nu] if quaternion
+                               else [self.eta, self.nu])
         if self._current_on:
             v_c = self.current.value.copy()
             v_c_dot = (self.current.advance() - v_c) / self.h_s
@@ -208,7 +213,8 @@ class PlantSimulator:
             self.q, self.nu = x[3:7], x[7:]
             self.eta = np.concatenate([x[:3],
                                        self._continuous_angles(quaternion_to_euler(self.q))])
-        else:
+        else:   # eta and nu are views of the integrated state, the next sample's start
+            self._x = x
             self.eta, self.nu = x[:6], x[6:]
         self.n += 1
         return [event.name for event in self._events[before:self._applied_events]]

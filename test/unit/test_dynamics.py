@@ -238,6 +238,25 @@ def test_plant_refuses_a_non_finite_wrench_and_keeps_its_state():
     np.testing.assert_array_equal(plant.nu, np.zeros(6))
 
 
+def test_a_step_starts_from_the_state_as_it_is_now_set_or_edited():
+    """The plant keeps its last integrated state for the next step (eta and nu are views of
+    it): a state assigned, or edited in place, in between is still the one integrated."""
+    tau = np.array([40.0, -20.0, 10.0, 1.0, -2.0, 3.0])
+    eta, nu = random_state()
+    for edit in ("assign", "in_place"):
+        plant = PlantSimulator(PlantParams(), 0.05, np.zeros(6))
+        plant.step(tau)
+        if edit == "assign":
+            plant.eta, plant.nu = eta.copy(), nu.copy()
+        else:
+            plant.eta[:], plant.nu[:] = eta, nu
+        fresh = PlantSimulator(PlantParams(), 0.05, eta, nu, t0_s=0.05)
+        plant.step(tau)
+        fresh.step(tau)
+        np.testing.assert_array_equal(plant.eta, fresh.eta, err_msg=edit)
+        np.testing.assert_array_equal(plant.nu, fresh.nu, err_msg=edit)
+
+
 @pytest.mark.parametrize("trial", range(10))
 def test_state_derivative_is_fossens_model_from_its_terms(trial):
     """x_dot = [J nu, M^-1 (tau - C_RB nu - C_A nu - D nu - g_F)], assembled here from the
