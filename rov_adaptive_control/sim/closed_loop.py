@@ -121,11 +121,14 @@ def simulate(scenario: Scenario, law: AdaptiveLaw, progress=None,
     branches = []
     diverged_at = None
     n_done = 0
-    eta_rows, nu_rows, tau_rows, tau_applied_rows, U_norm_rows = (
-        series[k] for k in ("eta", "nu", "tau", "tau_applied", "U_norms"))
+    # A block's rows, written into series after it: each a new array per sample, never
+    # written to afterwards (the plant's state, the law's outputs).
+    kept_names = ("eta", "nu", "tau", "U_norms", "tau_applied")
     while n_done < n_total and diverged_at is None:
         block_end = min(n_done + CHECK_EVERY, n_total)
         n = n_done
+        block = tuple([] for _ in kept_names)
+        eta_rows, nu_rows, tau_rows, U_norm_rows, tau_applied_rows = block
         try:
             while n < block_end:
                 ref_next = references.sample(n + 1)
@@ -133,8 +136,10 @@ def simulate(scenario: Scenario, law: AdaptiveLaw, progress=None,
                 answer = supervisor.control(n, eta_m, nu_m, ref, ref_next)
                 if answer.kind != CONTROL:
                     break               # the failsafe tripped: sample n is not controlled
-                eta_rows[n], nu_rows[n] = plant.eta, plant.nu
-                tau_rows[n], U_norm_rows[n] = answer.tau, answer.step.U_norms
+                eta_rows.append(plant.eta)
+                nu_rows.append(plant.nu)
+                tau_rows.append(answer.tau)
+                U_norm_rows.append(answer.step.U_norms)
                 if answer.saturated:
                     saturated.append(n)
                 branches.append(answer.step.tau2_branch)
@@ -148,11 +153,14 @@ def simulate(scenario: Scenario, law: AdaptiveLaw, progress=None,
                     if applied_wrench:
                         law.set_applied_tau(plant.applied_wrench)
                     thruster_loop.applied(n, plant.applied_wrench)
-                tau_applied_rows[n] = plant.applied_wrench
+                tau_applied_rows.append(plant.applied_wrench)
                 ref = ref_next
                 n += 1
         except (GimbalLockError, FloatingPointError, ValueError):
             pass  # sample n failed; the check below may find an earlier one unbounded
+        for name, rows in zip(kept_names, block):
+            if rows:    # samples n_done .. n_done + len(rows) - 1 (tau_applied: the stepped)
+                series[name][n_done:n_done + len(rows)] = rows
         n_bounded = _first_unbounded(series, references, law.gains.K_p, n_done, n)
         if n_bounded < block_end:
             diverged_at = n_bounded * h
