@@ -256,8 +256,8 @@ MUTATIONS = [
     ]),
     ("sup_clock_jump_references_kept", "clock jump: references kept", [
         (SUPERVISOR, "        self._refs.clear()\n        self._odom.clear()\n        "
-                     "self._window_n = None\n",
-         "        self._odom.clear()\n        self._window_n = None\n"),
+                     "self._early.clear()\n",
+         "        self._odom.clear()\n        self._early.clear()\n"),
     ]),
     ("sup_clock_jump_last_answer_kept", "clock jump: last answer kept", [
         (SUPERVISOR, "        self._window_n = None\n        self._last_answer = None\n",
