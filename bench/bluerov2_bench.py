@@ -2,16 +2,21 @@
 with the thruster and the current model on); prints one JSON object.
 
 The mission: the paper mission at a quarter of its size, 0.5 m/s (sim.reference
-SMALL_VEHICLE_*), 300 s at h = 0.05 s (30 s with --quick), the vehicle file's M_lower, the
-plant's default attitude for the vehicle (a unit quaternion). Cases (each DAC and DAAC):
+SMALL_VEHICLE_*), 300 s at h = 0.05 s (30 s with --quick), the controller node's defaults for
+the vehicle (the vehicle file's K_p and M_lower, tau_max capped at the thrusters' wrench
+bound), the plant's default attitude for the vehicle (a unit quaternion). Cases (each DAC and DAAC):
   thrusters_current : thruster allocation in the controller's process, first-order thruster
     dynamics and limits in the plant (Scenario.thrusters), and a current of 0.2 m/s north,
-    0.1 m/s east with a Gauss-Markov part (sigma 0.05, 0.05, 0.01 m/s, T_c = 60 s);
+    0.1 m/s east with a Gauss-Markov part (sigma 0.05, 0.05, 0.01 m/s, T_c = 60 s); on the
+    leg against the current the path asks for more surge thrust than the thrusters give
+    (docs/vehicles.md, 'Check the thrust first'): saturation, bounded;
+  thrusters_current_0.3mps : the same at 0.3 m/s, within the thrust;
   wrench_current : the same current, the wrench applied as is (no thruster model);
   wrench_still : neither.
-Each figure is simulate()'s real_time_factor, taken --repeats times after a warm-up run
-(numba's one-off load is not counted), as {median, min, max}; the load average at start and
-end says how shared the cores were. Run it under the bench lock:
+Each figure is simulate()'s real_time_factor (wall clock) and the same per CPU second of this
+thread (time.thread_time: what the run would reach with a core to itself), taken --repeats
+times after a warm-up run (numba's one-off load is not counted), as {median, min, max}; the
+load average at start and end says how shared the cores were. Run it under the bench lock:
   flock /work/locks/bench.lock .venv/bin/python bench/bluerov2_bench.py > bench/bluerov2_bench.json
 """
 import argparse
@@ -36,6 +41,7 @@ TARGET_REAL_TIME_FACTOR = 500.0
 CURRENT = CurrentParams(mean_mps=(0.2, 0.1, 0.0), sigma_mps=(0.05, 0.05, 0.01),
                         time_constant_s=60.0)
 CASES = {"thrusters_current": dict(thrusters=True, current=CURRENT),
+         "thrusters_current_0.3mps": dict(thrusters=True, current=CURRENT, path_speed_mps=0.3),
          "wrench_current": dict(thrusters=False, current=CURRENT),
          "wrench_still": dict(thrusters=False, current=CurrentParams())}
 
@@ -46,14 +52,14 @@ def spread(values) -> dict:
 
 
 def case_figures(design: str, case: dict, duration_s: float, repeats: int) -> dict:
-    scenario = Scenario(vehicle=VEHICLE, path_scale=SMALL_VEHICLE_SCALE,
-                        path_speed_mps=SMALL_VEHICLE_SPEED_MPS, duration_s=duration_s,
-                        **case)
+    scenario = Scenario(**dict(dict(vehicle=VEHICLE, path_scale=SMALL_VEHICLE_SCALE,
+                                    path_speed_mps=SMALL_VEHICLE_SPEED_MPS,
+                                    duration_s=duration_s), **case))
     config = controller_config(dict(ADAPTIVE_CONTROLLER.defaults(), design=design,
                                     vehicle=VEHICLE))
     limits = vehicle_limits(VEHICLE, {})
-    simulate(Scenario(vehicle=VEHICLE, duration_s=1.0, **case), config.build(scenario.h_s),
-             limits=limits)
+    simulate(Scenario(**dict(case, vehicle=VEHICLE, duration_s=1.0)),
+             config.build(scenario.h_s), limits=limits)
     factors, cpu_factors, bounded = [], [], []
     for _ in range(repeats):
         cpu_start = time.thread_time()
