@@ -30,7 +30,8 @@ as the noise; the load average is reported).
   memory : VmRSS growth of each node process, MB, between the first reading at sample >= 2000
     and the last reading before the plant's last sample (read every 1 s wall).
 Usage: python bench/dds_bench.py [--quick] [--repeats R] [--only SECTION ...] [--h H]
-  [--duration S] [--load N] [--rt-priority N] [--cpus LIST] [--out FILE.json]
+  [--duration S] [--load N] [--rt-priority N] [--cpus LIST] [--thrusters off|controller|allocator]
+  [--out FILE.json]
 The Fast DDS profile is the nodes' (config/fastdds_loopback.xml) unless
 FASTRTPS_DEFAULT_PROFILES_FILE names another: the transports are compared that way.
 """
@@ -53,6 +54,14 @@ HERE = Path(__file__).resolve().parent
 ROV_MISSION = HERE.parent / ".venv" / "bin" / "rov-mission"
 NODE_NAMES = ("plant_sim", "reference_path", "adaptive_controller")
 MEMORY_BASELINE_SAMPLE = 2000
+# rov-mission arguments of --thrusters: the BlueROV2 Heavy's mission with its thrusters in the
+# plant, allocated in the controller or by the thruster_allocator node.
+SMALL_VEHICLE = ("--vehicle", "bluerov2_heavy", "--path-scale", "0.25", "--path-speed", "0.5")
+THRUSTER_ARGS = {
+    "off": (),
+    "controller": SMALL_VEHICLE + ("--param", "plant_sim:thrusters:=true"),
+    "allocator": SMALL_VEHICLE + ("--thruster-allocator",),
+}
 
 
 def _core_bench():
@@ -325,13 +334,19 @@ def main() -> None:
     ap.add_argument("--rt-priority", type=int, default=None, metavar="N",
                     help="real time: rov-mission --rt-priority N (loop nodes SCHED_FIFO)")
     ap.add_argument("--cpus", default=None, help="real time: rov-mission --cpus LIST")
+    ap.add_argument("--thrusters", choices=tuple(THRUSTER_ARGS), default="off",
+                    help="real time: off (the paper ROV, the wrench applied as is), "
+                    "controller (the BlueROV2 Heavy's mission, thrusters in the plant, "
+                    "allocated in the controller's process) or allocator (the same through "
+                    "the thruster_allocator node: one more DDS hop)")
     ap.add_argument("--out", default=None, metavar="FILE.json",
                     help="also write the JSON here, rewritten after every real-time run")
     args = ap.parse_args()
     lock_s, rt_s, mem_s = (200.0, 10.0, 300.0) if args.quick else (600.0, 60.0, 3600.0)
     rt_s = args.duration or rt_s
     extra = ([f"--rt-priority={args.rt_priority}"] if args.rt_priority is not None else []) \
-        + ([f"--cpus={args.cpus}"] if args.cpus is not None else [])
+        + ([f"--cpus={args.cpus}"] if args.cpus is not None else []) \
+        + list(THRUSTER_ARGS[args.thrusters])
     result = {"cpu_model": CORE.cpu_model(), "cores": os.cpu_count(),
               "load_average_start": list(os.getloadavg()), "quick": args.quick,
               "repeats": args.repeats,
