@@ -218,6 +218,7 @@ class Supervisor:
         self._window_clock_ns = None    # ... on the clock (wait_for_clock)
         self._odom = {}                 # n -> (eta_m, nu_m) waiting for references
         self._early = {}                # n -> (eta_m, nu_m, wall_s) waiting for the clock
+        self._applied_ahead = {}        # n -> the plant's applied tau of a sample not answered
         self._odom_wall_s = None        # when the oldest waiting odometry started to wait
         self._odom_clock_ns = None      # ... on the clock (wait_for_clock)
         self._last_answer = None        # (n, tau) of the last answer (repeats get it again)
@@ -486,6 +487,7 @@ class Supervisor:
         self._refs.clear()
         self._odom.clear()
         self._early.clear()
+        self._applied_ahead.clear()
         self._window_n = None
         self._last_answer = None
         self._last_stepped = None
@@ -497,6 +499,33 @@ class Supervisor:
         if answered:
             self.trip(f"/clock jumped back from {old * 1e-9:.3f} s to {ns * 1e-9:.3f} s: "
                       "estimates reset")
+
+    def offer_applied(self, n: int, tau) -> bool:
+        """The wrench the plant applied over sample n (tau (6,) N and N m, FRD): p_bar's
+        tau_n at the law's next step. Taken for the last answered sample; for a later one up
+        to the horizon (the plant applied its stale-policy wrench before this controller's
+        late answer came) held until the law has stepped n, then taken (at most MAX_PENDING
+        held). False when neither: the caller counts it as ignored."""
+        last = self.last_answered
+        if last is not None and n == last:
+            self._set_applied_tau(tau)
+            return True
+        horizon = self.horizon()
+        if (last is None or n > last) and (horizon is None or n <= horizon) and \
+                (n in self._applied_ahead or len(self._applied_ahead) < MAX_PENDING):
+            self._applied_ahead[n] = tau
+            return True
+        return False
+
+    def _take_applied_ahead(self, n: int) -> None:
+        """After the law's step of n: the applied wrench held for n becomes p_bar's tau_n;
+        the held ones of earlier samples are no longer needed."""
+        held = self._applied_ahead
+        tau = held.pop(n, None)
+        if tau is not None:
+            self._set_applied_tau(tau)
+        for old in [k for k in held if k < n]:
+            del held[old]
 
     # --- the sample rule --------------------------------------------------------------------
     def _answer_waiting(self, wall_s: float) -> list:
@@ -588,6 +617,8 @@ class Supervisor:
             self._set_applied_tau(tau)  # p_bar's tau_(n-1) is what the thrusters got
             counters["saturated"] += 1
         # (else p_bar's tau_(n-1) is already this wrench)
+        if self._applied_ahead:
+            self._take_applied_ahead(n)
         self.last_saturated = saturated
         diagnostics = law.last
         branch = diagnostics.tau2_branch

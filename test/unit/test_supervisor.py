@@ -1025,3 +1025,47 @@ def test_a_rearm_after_a_failsafe_rejoins_and_an_arm_while_armed_does_not():
     level, notes, items = sup.health(0.0)
     assert any(note.startswith("re-joining the path") for note in notes)
     assert ("rejoins", 1) in items
+
+
+# --- the applied wrench (p_bar's tau_n) -------------------------------------------------------
+
+def test_the_applied_wrench_of_the_last_answer_is_p_bars_tau_n():
+    sup, _ = clocked(10)
+    assert sup.offer_applied(10, np.zeros(6))
+    np.testing.assert_array_equal(sup.law.applied[-1], np.zeros(6))
+    assert not sup.offer_applied(9, np.ones(6))                 # an older sample's: ignored
+    assert len(sup.law.applied) == 1
+
+
+def test_an_applied_wrench_before_a_late_answer_is_held_until_the_law_stepped_it():
+    """A late controller: the plant applied zero over sample 11 (its wrench had not come)
+    and said so before the controller answered 11. Ignored, p_bar took the commanded
+    wrench as tau_11 and the adaptation stepped on a wrench never applied."""
+    sup, _ = clocked(10)
+    sup.clock(int(round(11 * H * 1e9)), 0.0)
+    assert sup.offer_applied(11, np.zeros(6))
+    assert not sup.offer_applied(13, np.zeros(6))               # beyond the horizon (12)
+    assert sup.law.applied == []
+    feed(sup, 11)
+    np.testing.assert_array_equal(sup.law.applied[-1], np.zeros(6))
+    feed(sup, 12)
+    assert len(sup.law.applied) == 1                            # held once, taken once
+
+
+def test_dac_adapts_on_the_held_applied_wrench_as_on_one_given_in_time():
+    path = make_path("paper_mission")
+    law_held, law_told, law_unaware = (ControllerConfig().build(H) for _ in range(3))
+    held, _ = make(law_held)
+    ref = [path.sample(k * H) for k in range(4)]
+    eta = np.concatenate([ref[0].eta_r[:3] + 0.05, ref[0].eta_r[3:]])
+    nu0, nu1 = np.full(6, 0.02), np.full(6, 0.03)
+    held.offer_applied(0, np.zeros(6))                          # before the answer of 0
+    held.control(0, eta, nu0, ref[0], ref[1])
+    held.control(1, eta + 0.01, nu1, ref[1], ref[2])
+    for law in (law_told, law_unaware):
+        law.step(0.0, eta, nu0, ref[0], ref[1])
+    law_told.set_applied_tau(np.zeros(6))
+    for law in (law_told, law_unaware):
+        law.step(H, eta + 0.01, nu1, ref[1], ref[2])
+    np.testing.assert_array_equal(law_held.U, law_told.U)
+    assert np.abs(law_held.U - law_unaware.U).max() > 0.0       # p_bar with tau_0 commanded

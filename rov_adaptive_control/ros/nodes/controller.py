@@ -151,7 +151,7 @@ class ControllerNode(Node):
             if description.thrusters is not None and g("allocate") else None
         self.use_applied_wrench = g("use_applied_wrench")
         self._thruster_counters = dict(applied_wrenches=0, applied_wrenches_ignored=0,
-                                       thruster_failures_found=0)
+                                       applied_wrenches_ahead=0, thruster_failures_found=0)
         values = {name: g(name) for name in LIVE_PARAMETERS}
         law = self._build(values)               # raises ValueError: the node does not start
         self.use_sim_time = bool(g("use_sim_time"))
@@ -557,22 +557,29 @@ class ControllerNode(Node):
 
     def _on_applied_wrench(self, msg: WrenchStamped) -> None:
         """The wrench the plant applied over sample n, which comes before odometry n+1:
-        p_bar's tau_n (use_applied_wrench) and the failure detector's input. Taken only for
-        the last sample answered and within what the thrusters can give; else ignored and
-        counted."""
+        p_bar's tau_n (use_applied_wrench) and the failure detector's input. Taken within
+        what the thrusters can give, for the last sample answered; with use_applied_wrench
+        also for a sample not answered yet (a late answer: the plant applied its stale-policy
+        wrench), held by the supervisor for p_bar until the law has stepped it
+        (`applied_wrenches_ahead`); else ignored and counted."""
         try:
             n, tau = rc.sample_wrench(msg, self.h_s)
         except ValueError as exc:
             self._refuse("applied wrench", exc)
             return
         bound = self.wrench_bound
-        if n != self.supervisor.last_answered or (
-                bound is not None and np.any(np.abs(tau) > bound * (1.0 + 1e-9))):
+        if bound is not None and np.any(np.abs(tau) > bound * (1.0 + 1e-9)):
             self.counters["applied_wrenches_ignored"] += 1
             return
+        if n != self.supervisor.last_answered:
+            if self.use_applied_wrench and self.supervisor.offer_applied(n, tau):
+                self.counters["applied_wrenches_ahead"] += 1
+            else:
+                self.counters["applied_wrenches_ignored"] += 1
+            return
         self.counters["applied_wrenches"] += 1
-        if self.use_applied_wrench and hasattr(self.law, "set_applied_tau"):
-            self.law.set_applied_tau(tau)
+        if self.use_applied_wrench:
+            self.supervisor.offer_applied(n, tau)
         if self.thruster_loop is not None:
             failed = self.thruster_loop.applied(n, tau)
             if failed is not None:
