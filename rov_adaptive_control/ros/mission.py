@@ -313,13 +313,19 @@ def node_commands(args, config_dir: Path) -> dict:
         "reference_path": [],
         "adaptive_controller": [],
     }
+    overrides = [parse_override(p, fault_relay=args.fault_relay is not None,
+                                allocator=args.thruster_allocator) for p in args.param]
     if args.values["mode"] == "lockstep":
         # the first commands and states wait until their writers have matched every reader
         # of the whole run (ros/start_gate.py): the monitor's and recorder's were created
         # before the nodes, but a writer may match them later than they match it, and a
         # short lock-step run can be over by then
         recorder = int(args.record is not None)
-        own["adaptive_controller"] += [f"min_wrench_subscribers:={1 + taps}",  # + the plant
+        # the wrench's loop reader: the allocator, else the plant unless it takes thrusters
+        plant_thrusters = any(node == "plant_sim" and a.replace(" ", "") == "thrusters:=true"
+                              for node, a in overrides)
+        loop_reader = int(args.thruster_allocator or not plant_thrusters)
+        own["adaptive_controller"] += [f"min_wrench_subscribers:={loop_reader + taps}",
                                        f"min_state_subscribers:={taps}"]
         own["reference_path"] += [f"min_reference_subscribers:={taps}",
                                   f"min_window_subscribers:={1 + recorder}"]  # + controller
@@ -334,9 +340,7 @@ def node_commands(args, config_dir: Path) -> dict:
         own["adaptive_controller"].append("allocate:=false")
         own["thruster_allocator"] = []
         nodes = nodes + (THRUSTER_ALLOCATOR_NODE,)
-    for p in args.param:
-        node, assignment = parse_override(p, fault_relay=args.fault_relay is not None,
-                                          allocator=args.thruster_allocator)
+    for node, assignment in overrides:
         own[node].append(assignment)
     out = {}
     for name, module, yaml, parameters in nodes:
