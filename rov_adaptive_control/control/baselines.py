@@ -3,8 +3,9 @@
 PID : a per-DOF PID on the pose error expressed in the body frame, with anti-windup.
 CT : computed torque with the plant's nominal model (M, C, D, g_F without mass events).
 
-Both expose step(t_s, eta_m, nu_m, ref_n, ref_n1) -> tau, reset(), last (StepDiagnostics),
-design, n_blocks (0: no estimates) and gains (with K_p, so that simulation.simulate computes
+Both expose step(t_s, eta_m, nu_m, ref_n, ref_n1) -> tau, reset(), set_applied_tau(tau)
+(taken and not used: neither law has a p_bar), last (StepDiagnostics), design, n_blocks
+(0: no estimates) and gains (with K_p, so that simulation.simulate computes
 the true nu~ = nu - J^-1(eta) (eta_r_dot - K_p eta~) for them as for DAC and DAAC).
 """
 from dataclasses import dataclass, field
@@ -21,6 +22,14 @@ from rov_adaptive_control.model.vehicle import VehicleParams
 BASELINE_DESIGNS = ("PID", "CT")
 NO_ESTIMATES = np.zeros(0)
 NO_ESTIMATES.setflags(write=False)
+
+
+class _NoPrediction:
+    """The applied wrench is taken as the adaptive laws take it (closed_loop, the node) and
+    not used: a baseline's tau_n depends only on the sample's measurement and references."""
+
+    def set_applied_tau(self, applied_tau) -> None:
+        """applied_tau : (6,) N and N m, the wrench the plant applied over the last sample."""
 
 
 def _positive(owner: str, name: str, value) -> None:
@@ -70,7 +79,7 @@ class CTGains:
                 raise ValueError(f"CTGains.{name} must be >= 0, got {getattr(self, name)!r}")
 
 
-class PID:
+class PID(_NoPrediction):
     """tau = -K_P e - K_I z - K_D (nu - J^-1(eta) eta_r_dot), e = J^-1(eta) eta~ (body frame).
 
     z_(n+1) = z_n + h e_n (forward Euler), then clamped so that |K_I z| <= integral_limit
@@ -108,7 +117,7 @@ class PID:
         return tau
 
 
-class ComputedTorque:
+class ComputedTorque(_NoPrediction):
     """tau = M_n v_ref_dot - K_v nu~ - p_n(eta, nu), p_n = -(C_n nu + D_n nu + g_F,n).
 
     M_n, C_n, D_n, g_F,n : the nominal vehicle (no mass events), rov_adaptive_control.model.fossen.

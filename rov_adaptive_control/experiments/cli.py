@@ -7,7 +7,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from rov_adaptive_control.control.baselines import BASELINE_DESIGNS
-from rov_adaptive_control.experiments import figures, montecarlo, report, sweep
+from rov_adaptive_control.experiments import figures, montecarlo, report, sweep, trials
 from rov_adaptive_control.experiments.runner import dask_scheduler, default_workers, run_all
 from rov_adaptive_control.experiments.tables import write_csv
 from rov_adaptive_control.control.laws import DESIGNS
@@ -63,6 +63,27 @@ def command_report(args) -> int:
     return 0
 
 
+def command_trials(args) -> int:
+    plan = trials.QUICK_PLAN if args.quick else trials.TrialPlan()
+    changes = {k: v for k, v in (("vehicle", args.vehicle), ("duration_s", args.duration),
+                                 ("seeds", None if args.seeds is None
+                                  else tuple(range(args.seeds))))
+               if v is not None}
+    plan = replace(plan, **changes)
+    given = [("--quick", None) if args.quick else None] + [
+        (flag, value) for flag, value in (("--vehicle", args.vehicle),
+                                          ("--duration", args.duration),
+                                          ("--seeds", args.seeds)) if value is not None]
+    command = " ".join(["rov-sim trials --out", str(args.out)] + [
+        flag if value is None else f"{flag} {value:g}" if isinstance(value, float)
+        else f"{flag} {value}" for flag, value in filter(None, given)])
+    started = time.perf_counter()
+    path = trials.write_trials(args.out, plan, args.workers, command)
+    print(f"wrote {path}, trials.csv, trial_rows.csv, gains.csv, gains_rows.csv, "
+          f"trials_*.png in {time.perf_counter() - started:.0f} s")
+    return 0
+
+
 def _add_scheduler(parser) -> None:
     parser.add_argument("--scheduler", metavar="ADDRESS",
                         help="run on this Dask distributed scheduler (e.g. tcp://host:8786) "
@@ -99,3 +120,12 @@ def add_experiment_commands(commands) -> None:
     _add_common(r)
     r.add_argument("--quick", action="store_true", help="short runs, small grid (tests)")
     r.set_defaults(handler=command_report)
+
+    t = commands.add_parser("trials", help="DAC, DAAC, PID, CT on a vehicle with thrusters: "
+                                           "current, thruster limits, a failing thruster")
+    _add_common(t)
+    t.add_argument("--quick", action="store_true", help="2 seeds, 6 s runs (tests)")
+    t.add_argument("--vehicle", help="vehicle file with thrusters (default bluerov2_heavy)")
+    t.add_argument("--duration", type=float, help="run length, s (default 90)")
+    t.add_argument("--seeds", type=int, help="number of seeds of the main table (default 20)")
+    t.set_defaults(handler=command_trials)

@@ -116,3 +116,89 @@ def study_figure(path: Path, summary: list, study: str) -> Path:
     fig.savefig(path, dpi=100)
     plt.close(fig)
     return path
+
+
+def trials_figure(path: Path, table: list, configurations, designs) -> Path:
+    """Bars of the mean RMS position error per configuration (groups) and design (bars),
+    over the bounded runs; the bounded fraction written on each bar that is below 1."""
+    width = 0.8 / len(designs)
+    fig, ax = plt.subplots(figsize=(10, 4.2))
+    for k, design in enumerate(designs):
+        cells = {s["configuration"]: s for s in table if s["design"] == design}
+        for i, configuration in enumerate(configurations):
+            s = cells.get(configuration)
+            if s is None:
+                continue
+            x = i + k * width
+            ax.bar(x, s["rms_pos_m"], width, color=f"C{k}",
+                   label=design if i == 0 else None)  # NaN (no bounded run): no bar
+            if s["bounded_fraction"] < 1.0:
+                ax.text(x, 0.02, f"{s['bounded_fraction']:.2g} bnd", rotation=90, fontsize=7,
+                        va="bottom", ha="center", transform=ax.get_xaxis_transform())
+    ax.set_xticks([i + 0.4 - width / 2 for i in range(len(configurations))], configurations)
+    ax.set_yscale("log")
+    ax.set_ylabel("RMS position error [m]\n(mean over bounded runs)")
+    ax.legend(fontsize=8)
+    ax.grid(True, linewidth=0.3, axis="y")
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
+
+
+def failure_timeline_figure(path: Path, results: dict, failure_s: float, thruster: str) -> Path:
+    """Position error norm (top) and wrench shortfall |tau - tau_applied| of the force part,
+    its 1 s moving mean (bottom), over time, one line per design (label -> SimulationResult),
+    the failure dashed. The shortfall is what the thrusters did not give: limits, their lag
+    and, after the failure, the lost thruster."""
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    for label, result in results.items():
+        top.plot(result.t_s, np.linalg.norm(result.eta_err[:, :3], axis=1), label=label,
+                 linewidth=0.8)
+        shortfall = np.linalg.norm(result.tau[:, :3] - result.tau_applied[:, :3], axis=1)
+        h_s = result.t_s[1] - result.t_s[0] if len(result.t_s) > 1 else 1.0
+        window = max(1, min(len(shortfall), int(round(1.0 / h_s))))
+        bottom.plot(result.t_s[window - 1:],
+                    np.convolve(shortfall, np.ones(window) / window, mode="valid"),
+                    label=label, linewidth=0.8)
+    for ax in (top, bottom):
+        ax.axvline(failure_s, color="k", linestyle="--", linewidth=1.0)
+        ax.grid(True, linewidth=0.3)
+    top.set_ylabel("|position error| [m]")
+    top.set_yscale("log")
+    bottom.set_ylabel("|tau - tau_applied| (force) [N]\n1 s moving mean")
+    bottom.set_xlabel("t [s]")
+    top.legend(fontsize=8)
+    top.set_title(f"{thruster} fails at {failure_s:g} s (dashed)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
+
+
+def gains_figure(path: Path, gains: list) -> Path:
+    """Bounded fraction (top) and mean RMS position error (bottom) over gamma, one line per
+    design and gain scale a."""
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    for design, a in dict.fromkeys((s["design"], s["gain_scale"]) for s in gains):
+        cells = [s for s in gains if (s["design"], s["gain_scale"]) == (design, a)]
+        # gamma = 0 at the left of a log axis: plotted at a tenth of the smallest gamma > 0.
+        positive = [s["gamma"] for s in gains if s["gamma"] > 0]
+        floor = 0.1 * min(positive) if positive else 1.0
+        x = [s["gamma"] if s["gamma"] > 0 else floor for s in cells]
+        style = "-" if design == "DAC" else "--"
+        label = f"{design}, a = {a:g}"
+        top.plot(x, [s["bounded_fraction"] for s in cells], style, marker="o", label=label)
+        bottom.plot(x, [s["rms_pos_m"] for s in cells], style, marker="o", label=label)
+    top.set_xscale("log")
+    bottom.set_yscale("log")
+    top.set_ylabel("bounded fraction")
+    bottom.set_ylabel("RMS position error [m]\n(bounded runs)")
+    bottom.set_xlabel("gamma (leftmost point: gamma = 0)")
+    for ax in (top, bottom):
+        ax.grid(True, linewidth=0.3)
+    top.legend(fontsize=7, ncol=2)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path

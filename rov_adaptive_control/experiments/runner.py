@@ -2,7 +2,8 @@
 identical results.
 
 A RunSpec is a scenario, a controller configuration (control.config.ControllerConfig or
-baselines.BaselineConfig: anything with build(h_s) -> law) and labels copied into its row.
+baselines.BaselineConfig: anything with build(h_s) -> law), labels copied into its row and,
+optionally, the supervisor's SafetyLimits (e.g. tau_max capped at the thrusters' bound).
 Every run is seeded by its scenario, so the rows depend only on the specs, never on the
 number of workers, on where they run or on the order in which they finish.
 
@@ -20,6 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from rov_adaptive_control.control.safety_limits import SafetyLimits
 from rov_adaptive_control.sim.scenario import Scenario
 from rov_adaptive_control.sim.closed_loop import simulate
 
@@ -30,10 +32,12 @@ MACHINE_METRICS = ("wall_time_s", "real_time_factor", "tau2_branch_counts")
 
 @dataclass(frozen=True)
 class RunSpec:
-    """One run: scenario, controller config and labels ((name, value), ...) for its row."""
+    """One run: scenario, controller config, labels ((name, value), ...) for its row and
+    the supervisor's limits (simulate's default SafetyLimits() when None)."""
     scenario: Scenario
     controller: object
     labels: tuple = ()
+    limits: SafetyLimits = None
 
     def validate(self) -> None:
         self.scenario.validate()
@@ -54,7 +58,8 @@ def run_one(spec: RunSpec) -> dict:
     0 for the baselines)."""
     spec.validate()
     law = spec.controller.build(spec.scenario.h_s)
-    result = simulate(spec.scenario, law)
+    result = simulate(spec.scenario, law,
+                      limits=SafetyLimits() if spec.limits is None else spec.limits)
     row = dict(spec.labels)
     row.update({k: v for k, v in result.metrics.items() if k not in MACHINE_METRICS})
     row["satisfies_42_43"] = conditions_42_43(law)
