@@ -48,3 +48,23 @@ def test_pid_integral_is_clamped():
 def test_config_validation_names_the_field(field, value):
     with pytest.raises(ValueError, match=field):
         BaselineConfig(**{field: value}).build(H_S)
+
+
+@pytest.mark.parametrize("design", ["PID", "CT"])
+def test_baselines_fly_the_thrusters_and_ignore_the_applied_wrench(design):
+    # The closed loop hands every law the wrench the thrusters applied; a baseline's tau_n
+    # depends on the measurement and the references only, so runs with and without the
+    # hand-over are the same, on a vehicle with thrusters and its own model.
+    from rov_adaptive_control.model.vehicle_file import load_vehicle
+
+    vehicle = load_vehicle("bluerov2_heavy").vehicle
+    scenario = Scenario(vehicle="bluerov2_heavy", thrusters=True, duration_s=2.0, h_s=H_S,
+                        path_scale=0.25, path_speed_mps=0.5)
+    config = BaselineConfig(design=design, vehicle=vehicle)
+    taken = simulate(scenario, config.build(H_S), applied_wrench=True)
+    ignored = simulate(scenario, config.build(H_S), applied_wrench=False)
+    assert taken.metrics["bounded"] and taken.metrics["thrusters"]
+    np.testing.assert_array_equal(taken.tau, ignored.tau)
+    law = config.build(H_S)
+    law.set_applied_tau(np.ones(6))
+    assert law.last is None
