@@ -178,16 +178,16 @@ def failure_timeline_figure(path: Path, results: dict, failure_s: float, thruste
 
 def gains_figure(path: Path, gains: list) -> Path:
     """Bounded fraction (top) and mean RMS position error (bottom) over gamma, one line per
-    design and gain scale a."""
+    design and gain pair (a_p, a_v): K_p = a_p I/h, K_v = a_v M_lower/h."""
     fig, (top, bottom) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
-    for design, a in dict.fromkeys((s["design"], s["gain_scale"]) for s in gains):
-        cells = [s for s in gains if (s["design"], s["gain_scale"]) == (design, a)]
+    for design, a_p, a_v in dict.fromkeys((s["design"], s["a_p"], s["a_v"]) for s in gains):
+        cells = [s for s in gains if (s["design"], s["a_p"], s["a_v"]) == (design, a_p, a_v)]
         # gamma = 0 at the left of a log axis: plotted at a tenth of the smallest gamma > 0.
         positive = [s["gamma"] for s in gains if s["gamma"] > 0]
         floor = 0.1 * min(positive) if positive else 1.0
         x = [s["gamma"] if s["gamma"] > 0 else floor for s in cells]
         style = "-" if design == "DAC" else "--"
-        label = f"{design}, a = {a:g}"
+        label = f"{design}, a_p = {a_p:g}, a_v = {a_v:g}"
         top.plot(x, [s["bounded_fraction"] for s in cells], style, marker="o", label=label)
         bottom.plot(x, [s["rms_pos_m"] for s in cells], style, marker="o", label=label)
     top.set_xscale("log")

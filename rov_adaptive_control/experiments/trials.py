@@ -9,9 +9,11 @@ BlueROV2 Heavy by default), over N noise seeds, in five configurations:
   thruster failure  thrusters, no current, one thruster's force zero from mid-run on (found
                     from the allocation's residual, the rest take its share)
 
-on the paper mission scaled to the vehicle (make_path's scale and speed), noise on. And a
-gains study: DAC and DAAC over Gamma = gamma I and the gain scale a (K_p = a I/h,
-K_v = a M_lower/h) in the thrusters+current configuration, fewer seeds.
+on the paper mission scaled to the vehicle (make_path's scale and speed), noise on; DAC and
+DAAC with the vehicle file's defaults (its controller.K_p, else I/h; K_v = M_lower/h) and
+Gamma = gamma I. And a gains study: DAC and DAAC over Gamma = gamma I and gain pairs
+(a_p, a_v) (K_p = a_p I/h, K_v = a_v M_lower/h) in the thrusters+current configuration,
+fewer seeds.
 
 Per configuration and design the table gives the bounded fraction and, over the bounded
 runs, the mean RMS and the largest max position and attitude error and the mean saturation
@@ -48,9 +50,9 @@ TABLE_COLUMNS = ("configuration", "design", "runs", "bounded_fraction", "rms_pos
                  "first_divergence_s")
 TABLE_HEADERS = ("configuration", "design", "runs", "bounded", "RMS pos [m]", "max pos [m]",
                  "RMS att [rad]", "max att [rad]", "saturated [s]", "first divergence [s]")
-GAINS_COLUMNS = ("design", "gain_scale", "gamma", "runs", "bounded_fraction", "rms_pos_m",
+GAINS_COLUMNS = ("design", "a_p", "a_v", "gamma", "runs", "bounded_fraction", "rms_pos_m",
                  "max_pos_m", "rms_att_rad", "saturation_s", "first_divergence_s")
-GAINS_HEADERS = ("design", "a", "gamma", "runs", "bounded", "RMS pos [m]", "max pos [m]",
+GAINS_HEADERS = ("design", "a_p", "a_v", "gamma", "runs", "bounded", "RMS pos [m]", "max pos [m]",
                  "RMS att [rad]", "saturated [s]", "first divergence [s]")
 
 
@@ -61,9 +63,10 @@ class TrialPlan:
     vehicle : a vehicle file with thrusters. seeds : the noise seeds of the main table.
     duration_s, h_s : run length and sampling period, s. path, path_scale, path_speed_mps :
     the reference path (sim.reference.make_path). failed_thruster : the thruster whose force
-    is zero from failure_fraction * duration_s on. gain_scale a : K_p = a I/h,
-    K_v = a M_lower/h for DAC and DAAC (M_lower: the vehicle file's); gamma : Gamma = gamma I.
-    gains_seeds, gains_scales, gains_gammas : the gains study's seeds and grid.
+    is zero from failure_fraction * duration_s on. gamma : Gamma = gamma I of DAC and DAAC
+    in the main table (their K_p, K_v, M_lower: the vehicle file's defaults).
+    gains_seeds, gains_pairs ((a_p, a_v), ...: K_p = a_p I/h, K_v = a_v M_lower/h),
+    gains_gammas : the gains study's seeds and grid.
     timeline_seed : the seed of the time-series figure (thruster failure).
     """
     vehicle: str = "bluerov2_heavy"
@@ -75,10 +78,9 @@ class TrialPlan:
     path_speed_mps: float = SMALL_VEHICLE_SPEED_MPS
     failed_thruster: str = "T3"
     failure_fraction: float = 0.5
-    gain_scale: float = 0.5
     gamma: float = 0.1
-    gains_seeds: tuple = tuple(range(5))
-    gains_scales: tuple = (1.0, 0.5, 0.25)
+    gains_seeds: tuple = tuple(range(3))
+    gains_pairs: tuple = ((1.0, 1.0), (0.2, 1.0), (0.5, 0.5), (0.25, 0.25))
     gains_gammas: tuple = (0.0, 0.01, 0.1, 1.0)
     timeline_seed: int = 0
 
@@ -92,7 +94,7 @@ class TrialPlan:
                              f"got {self.failed_thruster!r}")
         if not self.seeds:
             raise ValueError(f"TrialPlan.seeds must be non-empty, got {self.seeds!r}")
-        for name in ("duration_s", "h_s", "gain_scale"):
+        for name in ("duration_s", "h_s"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0.0):
                 raise ValueError(f"TrialPlan.{name} must be finite and > 0, got {value!r}")
@@ -101,8 +103,8 @@ class TrialPlan:
                              f"got {self.failure_fraction!r}")
 
 
-QUICK_PLAN = TrialPlan(seeds=(0, 1), duration_s=6.0, gains_seeds=(0,), gains_scales=(0.5,),
-                       gains_gammas=(0.1, 1.0))
+QUICK_PLAN = TrialPlan(seeds=(0, 1), duration_s=6.0, gains_seeds=(0,),
+                       gains_pairs=((0.2, 1.0),), gains_gammas=(0.1, 1.0))
 
 
 def scenario_of(plan: TrialPlan, configuration: str, seed: int) -> Scenario:
@@ -129,11 +131,16 @@ def limits_of(scenario: Scenario) -> SafetyLimits:
     return SafetyLimits(tau_max=capped(SafetyLimits().tau_max, bound))
 
 
-def adaptive_config(plan: TrialPlan, design: str, gain_scale: float, gamma: float):
-    """DAC or DAAC with K_p = a I/h, K_v = a M_lower/h, Gamma = gamma I, the file's M_lower."""
-    M_lower = np.asarray(load_vehicle(plan.vehicle).M_lower, dtype=float)
-    return ControllerConfig(design, K_p=np.full(6, gain_scale / plan.h_s),
-                            K_v=np.diag(gain_scale * M_lower / plan.h_s),
+def adaptive_config(plan: TrialPlan, design: str, a_p, a_v: float, gamma: float):
+    """DAC or DAAC with K_p = a_p I/h (a_p None: the vehicle file's controller.K_p, else
+    I/h), K_v = a_v M_lower/h, Gamma = gamma I, the file's M_lower."""
+    description = load_vehicle(plan.vehicle)
+    M_lower = np.asarray(description.M_lower, dtype=float)
+    if a_p is not None:
+        K_p = np.full(6, a_p / plan.h_s)
+    else:
+        K_p = None if description.K_p is None else np.asarray(description.K_p, dtype=float)
+    return ControllerConfig(design, K_p=K_p, K_v=np.diag(a_v * M_lower / plan.h_s),
                             M_lower=tuple(M_lower), gamma=gamma)
 
 
@@ -143,8 +150,8 @@ def controllers(plan: TrialPlan) -> dict:
     wrench bound; CT with its default K_p = 0.5 I/h, K_v = 0.5 M_n/h."""
     description = load_vehicle(plan.vehicle)
     half_bound = tuple(0.5 * float(b) for b in description.wrench_bound())
-    return {"DAC": adaptive_config(plan, "DAC", plan.gain_scale, plan.gamma),
-            "DAAC": adaptive_config(plan, "DAAC", plan.gain_scale, plan.gamma),
+    return {"DAC": adaptive_config(plan, "DAC", None, 1.0, plan.gamma),
+            "DAAC": adaptive_config(plan, "DAAC", None, 1.0, plan.gamma),
             "PID": BaselineConfig("PID", vehicle=description.vehicle,
                                   integral_limit_N=half_bound),
             "CT": BaselineConfig("CT", vehicle=description.vehicle)}
@@ -165,18 +172,18 @@ def trial_specs(plan: TrialPlan) -> list:
 
 
 def gains_specs(plan: TrialPlan) -> list:
-    """RunSpecs of the gains study: DAC and DAAC x gain scale x gamma x gains seed, in the
+    """RunSpecs of the gains study: DAC and DAAC x (a_p, a_v) x gamma x gains seed, in the
     thrusters+current configuration."""
     plan.validate()
     specs = []
     for design in ("DAC", "DAAC"):
-        for a in plan.gains_scales:
+        for a_p, a_v in plan.gains_pairs:
             for gamma in plan.gains_gammas:
-                config = adaptive_config(plan, design, a, gamma)
+                config = adaptive_config(plan, design, a_p, a_v, gamma)
                 for seed in plan.gains_seeds:
                     scenario = scenario_of(plan, "thrusters+current", seed)
                     specs.append(RunSpec(scenario, config, (("design", design),
-                                                            ("gain_scale", a),
+                                                            ("a_p", a_p), ("a_v", a_v),
                                                             ("gamma", gamma)),
                                          limits_of(scenario)))
     return specs
@@ -244,9 +251,11 @@ def timeline_runs(plan: TrialPlan) -> dict:
 
 
 def _gains_text(plan: TrialPlan) -> str:
-    return (f"DAC and DAAC: K_p = {plan.gain_scale:g} I/h, K_v = {plan.gain_scale:g} "
-            f"M_lower/h, M_lower = the vehicle file's {tuple(load_vehicle(plan.vehicle).M_lower)}"
-            f", Gamma = {plan.gamma:g} I, U(0) = 0. PID: per DOF a critically damped loop on "
+    description = load_vehicle(plan.vehicle)
+    K_p = "I/h" if description.K_p is None else f"diag{tuple(description.K_p)} 1/s"
+    return (f"DAC and DAAC, the vehicle file's defaults: K_p = {K_p} (controller.K_p), "
+            f"K_v = M_lower/h, M_lower = {tuple(description.M_lower)}; Gamma = "
+            f"{plan.gamma:g} I, U(0) = 0. PID: per DOF a critically damped loop on "
             f"the file's M (omega_n 2 rad/s translation, 4 rad/s rotation, capped at 0.2/h), "
             f"integral bounded by half the thrusters' wrench bound. CT: the file's model, "
             f"K_p = 0.5 I/h, K_v = 0.5 M/h.")
@@ -281,7 +290,8 @@ def trials_markdown(plan: TrialPlan, table: list, gains: list, command: str,
         f"![Position error and wrench shortfall, thruster failure, seed {plan.timeline_seed}]"
         "(trials_failure_timeline.png)", "",
         "## Gains study", "",
-        f"DAC and DAAC in the thrusters+current configuration, K_p = a I/h, K_v = a M_lower/h, "
+        f"DAC and DAAC in the thrusters+current configuration, K_p = a_p I/h, "
+        f"K_v = a_v M_lower/h, "
         f"Gamma = gamma I, seeds {plan.gains_seeds[0]}..{plan.gains_seeds[-1]} "
         f"({len(plan.gains_seeds)}), the rest as above.", "",
         markdown_table(gains, GAINS_COLUMNS, GAINS_HEADERS),
@@ -300,7 +310,7 @@ def write_trials(out_dir: Path, plan: TrialPlan, workers: int, command: str) -> 
     rows = run_all(trial_specs(plan), workers)
     gains_rows = run_all(gains_specs(plan), workers)
     table = summarize(rows, ("configuration", "design"))
-    gains = summarize(gains_rows, ("design", "gain_scale", "gamma"))
+    gains = summarize(gains_rows, ("design", "a_p", "a_v", "gamma"))
     for name, data in (("trial_rows.csv", rows), ("trials.csv", table),
                        ("gains_rows.csv", gains_rows), ("gains.csv", gains)):
         write_csv(out_dir / name, data)

@@ -61,7 +61,7 @@ def test_known_outcomes_give_their_table_cells():
     still = replace(trials.scenario_of(plan, "wrench", 0), noise=False)
     # K_v h / M_lower = 5: the sampled velocity loop's pole is 1 - 5 = -4, outside the unit
     # circle, so DAAC (which does not refuse gains beyond (42)-(43)) diverges at once.
-    too_high = trials.adaptive_config(plan, "DAAC", 5.0, 0.0)
+    too_high = trials.adaptive_config(plan, "DAAC", 5.0, 5.0, 0.0)
     specs = [RunSpec(still, _ExactDAC(plan.vehicle), (("configuration", "exact"),
                                                       ("design", "DAC"))),
              RunSpec(still, too_high, (("configuration", "unstable"), ("design", "DAAC")))]
@@ -150,3 +150,13 @@ def test_plan_refuses_what_it_cannot_run():
         trials.trial_specs(replace(PLAN, vehicle="paper_rov"))
     with pytest.raises(ValueError, match="failure_fraction"):
         trials.trial_specs(replace(PLAN, failure_fraction=1.0))
+
+
+def test_main_table_flies_the_vehicle_files_defaults():
+    description = load_vehicle(PLAN.vehicle)
+    law = trials.controllers(PLAN)["DAC"].build(PLAN.h_s)
+    K_p = (np.full(6, 1.0 / PLAN.h_s) if description.K_p is None
+           else np.asarray(description.K_p))
+    np.testing.assert_allclose(np.diag(law.gains.K_p), K_p)
+    np.testing.assert_allclose(np.diag(law.gains.K_v),
+                               np.asarray(description.M_lower) / PLAN.h_s)
