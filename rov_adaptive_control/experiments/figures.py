@@ -10,6 +10,17 @@ import numpy as np  # noqa: E402
 from rov_adaptive_control.experiments.sweep import ADAPTIVE_DESIGNS, bounded_map  # noqa: E402
 
 
+def _finish_pair(fig, top, bottom, path: Path) -> Path:
+    """Grid both axes, legend on the top one, write the PNG, close the figure."""
+    for ax in (top, bottom):
+        ax.grid(True, linewidth=0.3)
+    top.legend(fontsize=7, ncol=2)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
+
+
 def stability_maps(path: Path, summary: list, h_s: float, noise: str, kp_multiples,
                    kv_multiples) -> Path:
     """DAC and DAAC side by side: bounded fraction over K_p = a/h (x) and K_v = b M_lower/h
@@ -55,13 +66,7 @@ def h_sweep_figure(path: Path, summary: list) -> Path:
     top.set_ylabel("RMS position error [m]\n(bounded runs)")
     bottom.set_ylabel("bounded fraction")
     bottom.set_xlabel("h [s]")
-    for ax in (top, bottom):
-        ax.grid(True, linewidth=0.3)
-    top.legend(fontsize=7, ncol=2)
-    fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
-    return path
+    return _finish_pair(fig, top, bottom, path)
 
 
 def distribution_figure(path: Path, rows: list, key: str = "rms_pos_m") -> Path:
@@ -88,62 +93,48 @@ def distribution_figure(path: Path, rows: list, key: str = "rms_pos_m") -> Path:
     return path
 
 
+def _grouped_bars(path: Path, cells: list, group_key: str, groups, designs, title=None) -> Path:
+    """Bars of the mean RMS position error of the bounded runs, one group per value of
+    group_key (in the order of groups) and one bar per design; the bounded fraction written
+    at the foot of each bar below 1 (a cell without a bounded run has NaN: no bar)."""
+    width = 0.8 / len(designs)
+    fig, ax = plt.subplots(figsize=(max(8, 2 * len(groups)), 4.2))
+    for k, design in enumerate(designs):
+        by_group = {s[group_key]: s for s in cells if s["design"] == design}
+        x = [i + k * width for i, g in enumerate(groups) if g in by_group]
+        shown = [by_group[g] for g in groups if g in by_group]
+        ax.bar(x, [s["rms_pos_m"] for s in shown], width, label=design, color=f"C{k}")
+        for xi, s in zip(x, shown):
+            if s["bounded_fraction"] < 1.0:
+                # At the axes' foot: a log axis has no y = 0 for the bar's base.
+                ax.text(xi, 0.02, f"{s['bounded_fraction']:.2g} bnd", rotation=90,
+                        fontsize=7, va="bottom", ha="center",
+                        transform=ax.get_xaxis_transform())
+    ax.set_xticks([i + 0.4 - width / 2 for i in range(len(groups))], list(groups))
+    ax.set_yscale("log")
+    ax.set_ylabel("RMS position error [m]\n(mean over bounded runs)")
+    if title:
+        ax.set_title(title)
+    ax.legend(fontsize=8)
+    ax.grid(True, linewidth=0.3, axis="y")
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
+
+
 def study_figure(path: Path, summary: list, study: str) -> Path:
     """Bar chart of the RMS position error per value and design of one study."""
     cells = [s for s in summary if s["study"] == study]
     values = list(dict.fromkeys(s["value"] for s in cells))
     designs = list(dict.fromkeys(s["design"] for s in cells))
-    width = 0.8 / len(designs)
-    fig, ax = plt.subplots(figsize=(8, 3.8))
-    for k, design in enumerate(designs):
-        by_value = {s["value"]: s for s in cells if s["design"] == design}
-        x = [i + k * width for i, v in enumerate(values) if v in by_value]
-        y = [by_value[v]["rms_pos_m"] for v in values if v in by_value]
-        ax.bar(x, y, width, label=design)  # NaN (no bounded run): no bar
-        for xi, v in zip(x, [v for v in values if v in by_value]):
-            if by_value[v]["bounded_fraction"] < 1.0:
-                # At the axes' foot: a log axis has no y = 0 for the bar's base.
-                ax.text(xi, 0.02, f"{by_value[v]['bounded_fraction']:.2g} bnd", rotation=90,
-                        fontsize=7, va="bottom", ha="center",
-                        transform=ax.get_xaxis_transform())
-    ax.set_xticks([i + 0.4 - width / 2 for i in range(len(values))], values)
-    ax.set_yscale("log")
-    ax.set_ylabel("RMS position error [m]\n(bounded runs)")
-    ax.set_title(f"Study: {study}")
-    ax.legend(fontsize=8)
-    ax.grid(True, linewidth=0.3, axis="y")
-    fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
-    return path
+    return _grouped_bars(path, cells, "value", values, designs, f"Study: {study}")
 
 
 def trials_figure(path: Path, table: list, configurations, designs) -> Path:
     """Bars of the mean RMS position error per configuration (groups) and design (bars),
     over the bounded runs; the bounded fraction written on each bar that is below 1."""
-    width = 0.8 / len(designs)
-    fig, ax = plt.subplots(figsize=(10, 4.2))
-    for k, design in enumerate(designs):
-        cells = {s["configuration"]: s for s in table if s["design"] == design}
-        for i, configuration in enumerate(configurations):
-            s = cells.get(configuration)
-            if s is None:
-                continue
-            x = i + k * width
-            ax.bar(x, s["rms_pos_m"], width, color=f"C{k}",
-                   label=design if i == 0 else None)  # NaN (no bounded run): no bar
-            if s["bounded_fraction"] < 1.0:
-                ax.text(x, 0.02, f"{s['bounded_fraction']:.2g} bnd", rotation=90, fontsize=7,
-                        va="bottom", ha="center", transform=ax.get_xaxis_transform())
-    ax.set_xticks([i + 0.4 - width / 2 for i in range(len(configurations))], configurations)
-    ax.set_yscale("log")
-    ax.set_ylabel("RMS position error [m]\n(mean over bounded runs)")
-    ax.legend(fontsize=8)
-    ax.grid(True, linewidth=0.3, axis="y")
-    fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
-    return path
+    return _grouped_bars(path, table, "configuration", list(configurations), list(designs))
 
 
 def failure_timeline_figure(path: Path, results: dict, failure_s: float, thruster: str) -> Path:
@@ -195,10 +186,4 @@ def gains_figure(path: Path, gains: list) -> Path:
     top.set_ylabel("bounded fraction")
     bottom.set_ylabel("RMS position error [m]\n(bounded runs)")
     bottom.set_xlabel("gamma (leftmost point: gamma = 0)")
-    for ax in (top, bottom):
-        ax.grid(True, linewidth=0.3)
-    top.legend(fontsize=7, ncol=2)
-    fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
-    return path
+    return _finish_pair(fig, top, bottom, path)

@@ -11,9 +11,18 @@ import numpy as np
 ERROR_KEYS = ("rms_pos_m", "max_pos_m", "rms_att_rad", "max_att_rad", "ss_rms_pos_m")
 
 
-def _finite(values) -> list:
+def finite(values) -> list:
+    """The values that are finite numbers, as floats (None, NaN, inf and non-numbers left out)."""
     return [float(v) for v in values
             if v is not None and isinstance(v, (int, float)) and math.isfinite(v)]
+
+
+def group_rows(rows: list, keys: tuple) -> dict:
+    """Rows by their values of keys: {(value, ...): [row, ...]}, in first-seen order."""
+    groups = {}
+    for row in rows:
+        groups.setdefault(tuple(row[k] for k in keys), []).append(row)
+    return groups
 
 
 def aggregate(rows: list, keys: tuple) -> list:
@@ -23,20 +32,17 @@ def aggregate(rows: list, keys: tuple) -> list:
     over bounded runs (NaN if none), first_divergence_s (min diverged_at_s, None if all
     bounded), satisfies_42_43 (of the first run) and mean U_norm_final of the bounded runs.
     """
-    groups = {}
-    for row in rows:
-        groups.setdefault(tuple(row[k] for k in keys), []).append(row)
     out = []
-    for key, members in groups.items():
+    for key, members in group_rows(rows, keys).items():
         bounded = [r for r in members if r["bounded"]]
         summary = dict(zip(keys, key))
         summary["runs"] = len(members)
         summary["bounded_runs"] = len(bounded)
         summary["bounded_fraction"] = len(bounded) / len(members)
         for name in ERROR_KEYS + ("U_norm_final",):
-            values = _finite(r[name] for r in bounded)
+            values = finite(r[name] for r in bounded)
             summary[name] = float(np.mean(values)) if values else float("nan")
-        divergences = _finite(r["diverged_at_s"] for r in members)
+        divergences = finite(r["diverged_at_s"] for r in members)
         summary["first_divergence_s"] = min(divergences) if divergences else None
         summary["satisfies_42_43"] = members[0].get("satisfies_42_43")
         out.append(summary)

@@ -33,7 +33,8 @@ from rov_adaptive_control.control.baselines import BaselineConfig
 from rov_adaptive_control.control.config import ControllerConfig
 from rov_adaptive_control.control.safety_limits import SafetyLimits
 from rov_adaptive_control.experiments.runner import RunSpec, run_all
-from rov_adaptive_control.experiments.tables import markdown_table, write_csv
+from rov_adaptive_control.experiments.tables import (finite, group_rows, markdown_table,
+                                                     write_csv)
 from rov_adaptive_control.model.thrusters import capped
 from rov_adaptive_control.model.vehicle_file import load_vehicle
 from rov_adaptive_control.sim.current import CurrentParams
@@ -197,30 +198,23 @@ def saturation_s(row: dict) -> float:
     return samples * row["h_s"]
 
 
-def _finite(values) -> list:
-    return [float(v) for v in values if v is not None and math.isfinite(v)]
-
-
 def summarize(rows: list, keys: tuple) -> list:
     """One summary per distinct value of keys (first-seen order): the keys, runs,
     bounded_fraction; over the bounded runs the mean of rms_pos_m, rms_att_rad and
     saturation_s and the largest max_pos_m, max_att_rad (NaN without a bounded run);
     first_divergence_s, the earliest diverged_at_s (None when every run is bounded)."""
-    groups = {}
-    for row in rows:
-        groups.setdefault(tuple(row[k] for k in keys), []).append(row)
     out = []
-    for key, members in groups.items():
+    for key, members in group_rows(rows, keys).items():
         bounded = [r for r in members if r["bounded"]]
         summary = dict(zip(keys, key), runs=len(members),
                        bounded_fraction=len(bounded) / len(members))
         for name, reduce in (("rms_pos_m", np.mean), ("rms_att_rad", np.mean),
                              ("max_pos_m", np.max), ("max_att_rad", np.max)):
-            values = _finite(r[name] for r in bounded)
+            values = finite(r[name] for r in bounded)
             summary[name] = float(reduce(values)) if values else float("nan")
         summary["saturation_s"] = (float(np.mean([saturation_s(r) for r in bounded]))
                                    if bounded else float("nan"))
-        divergences = _finite(r["diverged_at_s"] for r in members)
+        divergences = finite(r["diverged_at_s"] for r in members)
         summary["first_divergence_s"] = min(divergences) if divergences else None
         out.append(summary)
     return out
