@@ -299,6 +299,7 @@ def write_trials(out_dir: Path, plan: TrialPlan, workers: int, command: str) -> 
     from rov_adaptive_control.experiments import figures
 
     started = time.perf_counter()
+    commit = _commit()  # the code the runs are made with
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     rows = run_all(trial_specs(plan), workers)
@@ -315,5 +316,5 @@ def write_trials(out_dir: Path, plan: TrialPlan, workers: int, command: str) -> 
     figures.gains_figure(out_dir / "trials_gains.png", gains)
     path = out_dir / "trials.md"
     path.write_text(trials_markdown(plan, table, gains, command,
-                                    time.perf_counter() - started, _commit()))
+                                    time.perf_counter() - started, commit))
     return path
