@@ -122,8 +122,8 @@ MUTATIONS = [
     ]),
     ("sup_silence_on_wall_time_with_clock", "watchdog: silence on wall time with a clock", [
         (SUPERVISOR, "        if not self.wait_for_clock:\n            return 0.0 if "
-                     "self._last_input_wall_s is None",
-         "        if True:\n            return 0.0 if self._last_input_wall_s is None"),
+                     "since_wall_s is None",
+         "        if True:\n            return 0.0 if since_wall_s is None"),
     ]),
     ("sup_clock_stall_rule_removed", "watchdog: stopped clock not seen", [
         (SUPERVISOR, "elif stalled > limits.clock_timeout_s:", "elif False:"),

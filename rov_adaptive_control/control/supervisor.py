@@ -799,25 +799,25 @@ class Supervisor:
         answers.append(Answer(next_n, np.zeros(6), STOP))
         return answers
 
-    def odometry_silence_s(self, wall_s: float) -> float:
-        """How long no new odometry sample came, s: wall time, or with wait_for_clock
-        mission time of the clock (0 before the first sample). In lock-step the clock stands
-        still while a sample is late, so a loaded machine slows the run and never trips
-        this; a stopped clock is clock_stall_s's."""
+    def _age_s(self, wall_s: float, since_wall_s, since_clock_ns) -> float:
+        """How long ago something seen at since_wall_s (wall s) when the clock read
+        since_clock_ns happened: wall s, or with wait_for_clock mission s of the clock (0
+        while either is unknown). In lock-step the clock stands still while a sample is
+        late, so a loaded machine slows the run and never trips a rule on this."""
         if not self.wait_for_clock:
-            return 0.0 if self._last_input_wall_s is None else wall_s - self._last_input_wall_s
-        if self.clock_ns is None or self._last_input_clock_ns is None:
+            return 0.0 if since_wall_s is None else wall_s - since_wall_s
+        if self.clock_ns is None or since_clock_ns is None:
             return 0.0
-        return (self.clock_ns - self._last_input_clock_ns) * 1e-9
+        return (self.clock_ns - since_clock_ns) * 1e-9
+
+    def odometry_silence_s(self, wall_s: float) -> float:
+        """How long no new odometry sample came, s (_age_s: mission time with
+        wait_for_clock; a stopped clock is clock_stall_s's)."""
+        return self._age_s(wall_s, self._last_input_wall_s, self._last_input_clock_ns)
 
     def _window_age_s(self, wall_s: float) -> float:
-        """How old the newest reference window is, s: wall time, or with wait_for_clock
-        mission time (as odometry_silence_s)."""
-        if not self.wait_for_clock:
-            return wall_s - self._window_wall_s
-        if self.clock_ns is None or self._window_clock_ns is None:
-            return 0.0
-        return (self.clock_ns - self._window_clock_ns) * 1e-9
+        """How old the newest reference window is, s (_age_s)."""
+        return self._age_s(wall_s, self._window_wall_s, self._window_clock_ns)
 
     def clock_stall_s(self, wall_s: float) -> float:
         """With wait_for_clock: how long neither a new odometry sample nor an advance of the
@@ -829,13 +829,9 @@ class Supervisor:
         return wall_s - since
 
     def _reference_wait_s(self, wall_s: float) -> float:
-        """How long the oldest waiting odometry has waited for its reference, s: wall time,
-        or with wait_for_clock mission time (see the class docstring)."""
-        if not self.wait_for_clock:
-            return wall_s - self._odom_wall_s
-        if self.clock_ns is None or self._odom_clock_ns is None:
-            return 0.0
-        return (self.clock_ns - self._odom_clock_ns) * 1e-9
+        """How long the oldest waiting odometry has waited for its reference, s (_age_s;
+        see the class docstring)."""
+        return self._age_s(wall_s, self._odom_wall_s, self._odom_clock_ns)
 
     def _inputs_fresh(self, wall_s: float) -> str:
         """'' when odometry and reference are fresh enough to control, else why not."""
