@@ -26,8 +26,9 @@ from another node changes a rule: when the plant stops, the silence is stale inp
 (failsafe, zero wrench). Stamps are checked against time by the supervisor: with
 use_sim_time against the latest /clock, without it against this node's system clock (the
 stamps of a real vehicle's driver). An odometry the supervisor would drop whatever its
-content (stale, a repeat inside its period, beyond the horizon) is dropped before it is
-converted, so that a flood costs little.
+content (stale, a repeat inside its period, beyond the horizon) is dropped on the stamp
+read from its serialized bytes (the odometry subscription is raw), before it is deserialized,
+so that a flood costs little.
 Onboard mode (sample_source = timer, control/onboard.py): instead of odometry stamped on the
 grid, the node's own timer at 1/h (its ROS clock: /clock with use_sim_time) takes the latest
 odometry within max_odometry_age_s, stamped anywhere, as sample n = round(t / h); counted in
