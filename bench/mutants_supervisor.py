@@ -254,6 +254,14 @@ MUTATIONS = [
         (SUPERVISOR, "        self._law.reset()\n",
          ""),
     ]),
+    ("sup_applied_wait_off", "odometry n never waits for the applied wrench of n-1 "
+     "(applied_wrench_wait_s ignored)", [
+        (SUPERVISOR, "            if self._awaits_applied(n, wall_s):\n                break\n",
+         "            self._awaits_applied(n, wall_s)\n"),
+    ]),
+    ("sup_applied_wait_unbounded", "the wait for an applied wrench never ends", [
+        (SUPERVISOR, "        if wall_s - self._awaiting[1] < wait_s:", "        if True:"),
+    ]),
     ("sup_clock_jump_references_kept", "clock jump: references kept", [
         (SUPERVISOR, "        self._refs.clear()\n        self._odom.clear()\n        "
                      "self._early.clear()\n",

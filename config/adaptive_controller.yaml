@@ -50,6 +50,8 @@
     reference_timeout_s: 2.0
     # with use_sim_time: failsafe when neither a new odometry sample nor an advance of /clock came for this long (wall time, steady clock): the plant (the clock's source) stopped [s]; [0.001, 3600]; read-only when lock_safety_limits is true
     clock_timeout_s: 30.0
+    # with use_applied_wrench: how long odometry n that came before the plant's applied wrench of sample n-1 waits for it (wall time; 0: not at all, p_bar then takes the commanded wrench); rov-mission sets 5 in lockstep [s]; [0, 60]; read-only when lock_safety_limits is true
+    applied_wrench_wait_s: 0.0
     # odometry / reference positions beyond +-this (NED) are refused [m]; [1, 1000000000]; read-only when lock_safety_limits is true
     max_abs_position_m: 10000000.0
     # odometry body velocities and reference rates beyond +-this are refused [m/s, rad/s]; [0.001, 1000000000]; read-only when lock_safety_limits is true

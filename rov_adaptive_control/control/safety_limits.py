@@ -28,6 +28,7 @@ LIMIT_RANGES = {
     "odometry_timeout_s": (1e-3, 3600.0),
     "reference_timeout_s": (1e-3, 3600.0),
     "clock_timeout_s": (1e-3, 3600.0),
+    "applied_wrench_wait_s": (0.0, 60.0),
     "max_abs_position_m": (1.0, 1e9),
     "max_abs_velocity": (1e-3, 1e9),
     "max_speed_m_s": (1e-3, 1e9),
@@ -102,6 +103,11 @@ class SafetyLimits:
     clock_timeout_s : with wait_for_clock, failsafe when neither a new odometry sample nor
         an advance of the clock came for this long (wall s): the plant, the clock's source,
         stopped, which the rules in mission time cannot see.
+    applied_wrench_wait_s : odometry n that comes before the plant's applied wrench of
+        sample n-1 waits for it this long at most (wall s; 0: it does not wait, and p_bar's
+        tau_(n-1) is then the commanded wrench). The plant sends the two together, in an
+        order the controller's executor does not keep; rov-mission sets 5 s in lock-step,
+        where the clock stands still meanwhile and the run then equals the offline one.
     max_abs_position_m : odometry / reference positions beyond +-this (m, NED) are refused.
     max_abs_velocity : body velocities and reference rates beyond +-this (m/s, rad/s) are
         refused: finite, but they would overflow the regressor (nu_i nu_j).
@@ -119,6 +125,7 @@ class SafetyLimits:
     odometry_timeout_s: float = 2.0
     reference_timeout_s: float = 2.0
     clock_timeout_s: float = 30.0
+    applied_wrench_wait_s: float = 0.0
     max_abs_position_m: float = 1e7
     max_abs_velocity: float = 1e3
     max_speed_m_s: float = 10.0

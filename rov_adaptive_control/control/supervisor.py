@@ -207,7 +207,8 @@ class Supervisor:
         self.counters = dict(samples=0, repeats=0, stale=0, law_errors=0, gaps=0,
                              saturated=0, overruns=0, failsafe_trips=0, failsafe_answers=0,
                              arms=0, arm_refusals=0, disarms=0, clock_jumps=0,
-                             stale_windows=0, rejoins=0, early=0,
+                             stale_windows=0, rejoins=0, early=0, applied_waits=0,
+                             applied_missing=0,
                              **{f"refused_{k}": 0 for k in REFUSAL_KINDS})
         self.branch_counts = dict.fromkeys(TAU2_BRANCHES, 0)
         self.failsafe = None            # the reason (str) while latched; None = armed
@@ -219,6 +220,8 @@ class Supervisor:
         self._odom = {}                 # n -> (eta_m, nu_m) waiting for references
         self._early = {}                # n -> (eta_m, nu_m, wall_s) waiting for the clock
         self._applied_ahead = {}        # n -> the plant's applied tau of a sample not answered
+        self._applied_n = None          # the last sample whose applied wrench was taken
+        self._awaiting = None           # (n, wall_s since) odometry n waits for applied n-1
         self._odom_wall_s = None        # when the oldest waiting odometry started to wait
         self._odom_clock_ns = None      # ... on the clock (wait_for_clock)
         self._last_answer = None        # (n, tau) of the last answer (repeats get it again)
@@ -488,6 +491,7 @@ class Supervisor:
         self._odom.clear()
         self._early.clear()
         self._applied_ahead.clear()
+        self._applied_n = self._awaiting = None
         self._window_n = None
         self._last_answer = None
         self._last_stepped = None
@@ -509,6 +513,7 @@ class Supervisor:
         last = self.last_answered
         if last is not None and n == last:
             self._set_applied_tau(tau)
+            self._applied_n = n
             return True
         horizon = self.horizon()
         if (last is None or n > last) and (horizon is None or n <= horizon) and \
@@ -524,6 +529,7 @@ class Supervisor:
         tau = held.pop(n, None)
         if tau is not None:
             self._set_applied_tau(tau)
+            self._applied_n = n
         for old in [k for k in held if k < n]:
             del held[old]
 
@@ -542,11 +548,41 @@ class Supervisor:
                     self.counters["stale"] += 1
                     continue
                 break
+            if self._awaits_applied(n, wall_s):
+                break
             eta_m, nu_m = odom.pop(n)
             self._odom_wall_s = wall_s
             self._odom_clock_ns = self.clock_ns
             answers.append(self.step(n, eta_m, nu_m, refs[n], refs[n + 1]))
         return answers
+
+    def answer_waiting(self, wall_s: float) -> list:
+        """The answers that became possible without new odometry (after an applied wrench
+        that a waiting sample wanted: offer_applied), in order."""
+        return self._answer_waiting(wall_s)
+
+    def _awaits_applied(self, n: int, wall_s: float) -> bool:
+        """Whether odometry n waits for the applied wrench of sample n-1 (the limit
+        applied_wrench_wait_s): while the plant's applied wrenches come (one was taken), the
+        law stepped n-1 last and its applied wrench is not in, for at most that long from
+        the first look. After that it steps with the commanded wrench, counted
+        applied_missing, and no sample waits again until an applied wrench is taken."""
+        wait_s = self._limits.applied_wrench_wait_s
+        if wait_s <= 0.0 or self._applied_n is None or self._applied_n == n - 1 or \
+                self._last_stepped != n - 1 or self.failsafe is not None:
+            self._awaiting = None
+            return False
+        if self._awaiting is None or self._awaiting[0] != n:
+            self._awaiting = (n, wall_s)
+            self.counters["applied_waits"] += 1
+        if wall_s - self._awaiting[1] < wait_s:
+            return True
+        self.counters["applied_missing"] += 1
+        self._event("applied_missing", f"no applied wrench of sample {n - 1} within "
+                                       f"applied_wrench_wait_s = {wait_s:g} s: sample {n} "
+                                       "steps with the commanded one")
+        self._awaiting = self._applied_n = None
+        return False
 
     def step(self, n: int, eta_m, nu_m, ref_n, ref_n1) -> Answer:
         """Sample n with all its inputs, as it comes from messages: the stale-input rules,
@@ -787,8 +823,8 @@ class Supervisor:
                           f"{self._reference_wait_s(wall_s):.2f} s "
                           f"({'mission' if self.wait_for_clock else 'wall'} time) for t_n, "
                           "t_(n+1)")
-        if self.failsafe is None:
-            return []
+        if self.failsafe is None:   # a sample that waited long enough for its applied wrench
+            return self._answer_waiting(wall_s) if self._awaiting is not None else []
         refs = self._refs
         answers = [self._answer_zero(n, *self._odom[n], refs.get(n), refs.get(n + 1))
                    for n in sorted(self._odom)]

@@ -166,6 +166,10 @@ ADAPTIVE_CONTROLLER = NodeParameters("adaptive_controller", (
     _limit("clock_timeout_s", "with use_sim_time: failsafe when neither a new odometry "
            "sample nor an advance of /clock came for this long (wall time, steady clock): the "
            "plant (the clock's source) stopped", "s"),
+    _limit("applied_wrench_wait_s", "with use_applied_wrench: how long odometry n that came "
+           "before the plant's applied wrench of sample n-1 waits for it (wall time; 0: not at "
+           "all, p_bar then takes the commanded wrench); rov-mission sets 5 in lockstep",
+           "s"),
     _limit("max_abs_position_m", "odometry / reference positions beyond +-this (NED) are "
            "refused", "m"),
     _limit("max_abs_velocity", "odometry body velocities and reference rates beyond +-this are "

@@ -101,6 +101,10 @@ STARTUP_ALLOWANCE_S = 180.0
 LOCKSTEP_S_PER_SAMPLE = 0.05
 # ... or this many times the duration in real time.
 REALTIME_CAP_FACTOR = 2.0
+# In lock-step odometry n waits this long (wall s) for the plant's applied wrench of n-1
+# when it comes first (the executor does not keep the plant's order of the two): the run
+# then equals the offline one whatever the machine's load.
+LOCKSTEP_APPLIED_WAIT_S = 5.0
 # No new sample for this long (wall s) is no progress: above the plant's default
 # wrench_timeout_s (30 s), after which a lock-step plant advances without a wrench.
 STALL_TIMEOUT_S = 120.0
@@ -326,7 +330,8 @@ def node_commands(args, config_dir: Path) -> dict:
                               for node, a in overrides)
         loop_reader = int(args.thruster_allocator or not plant_thrusters)
         own["adaptive_controller"] += [f"min_wrench_subscribers:={loop_reader + taps}",
-                                       f"min_state_subscribers:={taps}"]
+                                       f"min_state_subscribers:={taps}",
+                                       f"applied_wrench_wait_s:={LOCKSTEP_APPLIED_WAIT_S!r}"]
         own["reference_path"] += [f"min_reference_subscribers:={taps}",
                                   f"min_window_subscribers:={1 + recorder}"]  # + controller
     nodes = NODES

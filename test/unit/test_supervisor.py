@@ -1069,3 +1069,51 @@ def test_dac_adapts_on_the_held_applied_wrench_as_on_one_given_in_time():
         law.step(H, eta + 0.01, nu1, ref[1], ref[2])
     np.testing.assert_array_equal(law_held.U, law_told.U)
     assert np.abs(law_held.U - law_unaware.U).max() > 0.0       # p_bar with tau_0 commanded
+
+
+# --- odometry that comes before the applied wrench it follows (applied_wrench_wait_s) ---------
+
+def test_odometry_before_the_applied_wrench_of_its_previous_sample_waits_for_it():
+    """Lock-step: the plant sends applied n-1 and odometry n together, the executor may take
+    odometry first. With the wait, sample n steps only after applied n-1 is p_bar's tau_(n-1),
+    as offline; without it, it steps on the commanded wrench and applied n-1 is ignored."""
+    for wait_s, expected_applied in ((5.0, [0.5, 0.25]), (0.0, [0.5])):
+        sup, _ = make(applied_wrench_wait_s=wait_s)
+        feed(sup, 0)
+        assert sup.offer_applied(0, np.full(6, 0.5))            # the stream is live
+        feed(sup, 1)
+        answers = feed(sup, 2, wall_s=0.1)                      # before applied 1
+        if wait_s:
+            assert answers == [] and sup.law.steps[-1] == 1 and sup.counters["applied_waits"] == 1
+            assert sup.offer_applied(1, np.full(6, 0.25))
+            assert [a.n for a in sup.answer_waiting(0.2)] == [2]
+        else:
+            assert [a.n for a in answers] == [2]
+            assert not sup.offer_applied(1, np.full(6, 0.25))   # too late: ignored
+        assert [float(a[0]) for a in sup.law.applied] == expected_applied, wait_s
+        assert sup.law.steps[-1] == 2 and sup.counters["applied_missing"] == 0
+
+
+def test_the_wait_for_an_applied_wrench_is_bounded_and_then_stops_until_one_comes():
+    sup, events = make(applied_wrench_wait_s=0.5)
+    feed(sup, 0)
+    sup.offer_applied(0, np.zeros(6))
+    feed(sup, 1)
+    assert feed(sup, 2, wall_s=10.0) == []
+    assert sup.tick(10.4) == []                                 # still within 0.5 s
+    assert [a.n for a in sup.tick(10.6)] == [2]                 # then with the commanded one
+    assert sup.counters["applied_missing"] == 1
+    assert any(kind == "applied_missing" for kind, _ in events)
+    assert [a.n for a in feed(sup, 3, wall_s=10.7)] == [3]      # no applied stream: no wait
+    assert sup.offer_applied(3, np.zeros(6))                    # it is back
+    assert [a.n for a in feed(sup, 4, wall_s=10.8)] == [4]      # (applied 3 is in)
+    assert feed(sup, 5, wall_s=10.9) == []                      # waits again for applied 4
+
+
+def test_no_wait_at_the_first_sample_after_a_gap_or_while_tripped():
+    sup, _ = make(applied_wrench_wait_s=5.0)
+    feed(sup, 0)
+    sup.offer_applied(0, np.zeros(6))
+    assert [a.n for a in feed(sup, 2)] == [2]                   # a gap: 1 was never stepped
+    sup.trip("test")
+    assert [a.kind for a in feed(sup, 3)] == ["failsafe"]

@@ -562,7 +562,8 @@ class ControllerNode(Node):
         what the thrusters can give, for the last sample answered; with use_applied_wrench
         also for a sample not answered yet (a late answer: the plant applied its stale-policy
         wrench), held by the supervisor for p_bar until the law has stepped it
-        (`applied_wrenches_ahead`); else ignored and counted."""
+        (`applied_wrenches_ahead`); else ignored and counted. Odometry n+1 that came first
+        waits for it up to applied_wrench_wait_s and is answered here."""
         try:
             n, tau = rc.sample_wrench(msg, self.h_s)
         except ValueError as exc:
@@ -589,6 +590,8 @@ class ControllerNode(Node):
                     f"thruster {failed} gives no force (allocation residual at t = "
                     f"{n * self.h_s:.3f} s): the other thrusters take its part from the next "
                     "sample on")
+        if self.use_applied_wrench:     # odometry n+1 may have come first and waited for it
+            self._publish(self.supervisor.answer_waiting(self._wall_s()))
 
     @staticmethod
     def _known_failed(names, thrusters) -> tuple:
