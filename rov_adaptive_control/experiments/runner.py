@@ -13,6 +13,7 @@ address is given, to run_all or through the dask_scheduler context.
 The process pool is started at the first pooled run_all and kept for the next ones (a
 report runs several batches): its workers are forked from this process as it was then.
 """
+import multiprocessing
 import os
 from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
@@ -99,6 +100,12 @@ def default_workers() -> int:
     return os.cpu_count() or 1
 
 
+# How worker processes start: from a fork server (a clean process without threads), not
+# by forking the caller, whose threads (a Dask client's, an executor's) may hold a lock at
+# the fork that the child then waits for forever (a pooled run that never returns).
+_WORKER_START = multiprocessing.get_context(
+    "forkserver" if "forkserver" in multiprocessing.get_all_start_methods() else "spawn")
+
 # The pool of the last pooled run_all, and its number of workers.
 _pool, _pool_workers = None, 0
 
@@ -116,7 +123,8 @@ def _executor(workers: int) -> ProcessPoolExecutor:
     global _pool, _pool_workers
     if _pool is None or _pool_workers != workers:
         shutdown_pool()
-        _pool, _pool_workers = ProcessPoolExecutor(max_workers=workers), workers
+        _pool, _pool_workers = ProcessPoolExecutor(max_workers=workers,
+                                                   mp_context=_WORKER_START), workers
     return _pool
 
 
