@@ -2,7 +2,8 @@
 
 Each run starts one node process (reference_path on its wall timer, plant_sim waiting for its
 peers, adaptive_controller waiting for inputs, adaptive_controller disarmed through ~/disarm
-with its watchdog publishing the stop wrench every h), waits until it is in that state plus a
+with its watchdog publishing the stop wrench every h, mcap_recorder, rov_foxglove_bridge,
+fault_relay, thruster_allocator), waits until it is in that state plus a
 random moment, sends SIGINT or SIGTERM (alternating) and checks that it exits with code 0 and
 prints no traceback. The runs are test/ros/shutdown_runs.py's, which
 test/ros/test_clean_shutdown.py runs a few times per state in the suite. DDS on loopback, in

@@ -6,20 +6,25 @@ test/ros/test_clean_shutdown.py (a few runs per node and state) and bench/shutdo
 One ROS domain for all (the caller's ROS_DOMAIN_ID, DDS on loopback): each process gets its
 own node name and its own topics by remapping, so that runs side by side do not meet.
 States: `reference` (wall timer, publishing), `plant` (waiting for its peers),
-`controller` (waiting for inputs) and `controller_failsafe` (disarmed through ~/disarm, its
-watchdog publishing the stop wrench every h: the state of the known race).
+`controller` (waiting for inputs), `controller_failsafe` (disarmed through ~/disarm, its
+watchdog publishing the stop wrench every h: the state of the known race), and the other
+nodes running: `recorder` (mcap_recorder writing its file), `bridge` (rov_foxglove_bridge
+serving), `fault_relay`, `allocator` (thruster_allocator of the BlueROV2 Heavy).
 """
 import os
 import random
 import signal
 import subprocess
 import sys
+import tempfile
 import threading
 import time
 
-STATES = ("reference", "plant", "controller", "controller_failsafe")
+STATES = ("reference", "plant", "controller", "controller_failsafe", "recorder", "bridge",
+          "fault_relay", "allocator")
 MODULES = {"reference": "reference", "plant": "plant", "controller": "controller",
-           "controller_failsafe": "controller"}
+           "controller_failsafe": "controller", "recorder": "recorder",
+           "bridge": "foxglove_bridge", "fault_relay": "fault_relay", "allocator": "allocator"}
 # A short h: the timers fire often, so a signal lands inside a callback as often as it can.
 H_S = 0.005
 TOPICS = ("/rov/wrench", "/rov/odometry", "/rov/reference/window", "/rov/reference",
@@ -33,7 +38,17 @@ def command(state: str, k: int) -> list:
             "--ros-args", "-r", f"__node:=shutdown_{state}_{k}", "-p", f"h_s:={H_S}"]
     for topic in TOPICS:
         argv += ["-r", f"{topic}:=/shutdown_{state}_{k}{topic}"]
-    return argv
+    return argv + STATE_ARGUMENTS.get(state, lambda _k: [])(k)
+
+
+# What the other nodes need to run side by side: a file of its own, any free port, a vehicle
+# with thrusters.
+STATE_ARGUMENTS = {
+    "recorder": lambda k: ["-p", "output:=" + os.path.join(
+        tempfile.gettempdir(), f"shutdown_recorder_{os.getpid()}_{k}.mcap")],
+    "bridge": lambda _k: ["-p", "port:=0"],
+    "allocator": lambda _k: ["-p", "vehicle:=bluerov2_heavy"],
+}
 
 
 class Run:
