@@ -205,6 +205,12 @@ class LeanExecutor(SingleThreadedExecutor):
         found a difference (`internals_mismatches`, logged as a warning): every spin_once is
         then SingleThreadedExecutor's own."""
 
+    # rclpy's Executor.__del__ reads self._sigint_gc, which its __init__ sets last: a signal
+    # that interrupts the construction (SIGINT / SIGTERM at start-up) left an object whose
+    # finalizer printed "Exception ignored ... AttributeError" at exit. The class default
+    # makes that finalizer a no-op until __init__ has set it.
+    _sigint_gc = None
+
     def __init__(self, *, context=None):
         super().__init__(context=context)
         self._stale = True

@@ -282,3 +282,13 @@ def test_changed_internals_fall_back_to_single_threaded_executor(ros_context, mo
     assert not hasattr(executor, "_wait_set"), "the lean path ran although it was disabled"
     executor.shutdown(timeout_sec=10.0)
     node.destroy_node()
+
+
+def test_an_executor_whose_construction_a_signal_interrupted_finalizes_quietly():
+    """SIGINT / SIGTERM during rclpy's Executor.__init__ (a node's start-up) leaves an object
+    without _sigint_gc; its finalizer printed "Exception ignored ... AttributeError" at exit
+    (2 of 240 runs of bench/shutdown_bench.py)."""
+    from rov_adaptive_control.ros.executor import LeanExecutor
+
+    half_built = LeanExecutor.__new__(LeanExecutor)
+    half_built.__del__()                # raises AttributeError without the class default
