@@ -208,7 +208,7 @@ def run(kind: str, kill_at_s: float, after_s: float, pythonpath: str) -> dict:
                 "writer_counters": {
                     f"{node}.{key}": value for node in ("plant_sim", "adaptive_controller")
                     for key, value in status[node].items()
-                    if "writer" in key or "interleav" in key},
+                    if "writer" in key or "interleav" in key or "succession" in key},
                 "first_back_s_after_restart": first_back_s(ns, errors, restart_n)}
 
 

@@ -45,6 +45,8 @@
     wrench_timeout_s: 30.0
     # lockstep: re-publish sample n this often (wall time) while its wrench is missing [s]; [0.001, 3600]
     republish_period_s: 1.0
+    # a second wrench writer of the first one's node name (a restarted controller, the killed one still in the DDS graph) is taken as its successor when no wrench was taken for this long (wall time) before its unbroken stream (single_writer.py) [s]; [0.001, 3600]
+    succession_silence_s: 1.0
     # wait for this many ground-truth readers before sample 0; [0, 100]; read-only
     min_ground_truth_subscribers: 0
     # wait for this many readers of the measured state before sample 0 (the controller, and a recorder that must hold sample 0); [1, 100]; read-only

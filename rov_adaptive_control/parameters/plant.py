@@ -107,6 +107,10 @@ PLANT_SIM = NodeParameters("plant_sim", (
       "t_n before advancing without it (counted)", unit="s", bounds=(1e-3, 3600.0), live=True),
     P("republish_period_s", DOUBLE, 1.0, "lockstep: re-publish sample n this often (wall "
       "time) while its wrench is missing", unit="s", bounds=(1e-3, 3600.0), live=True),
+    P("succession_silence_s", DOUBLE, 1.0, "a second wrench writer of the first one's node "
+      "name (a restarted controller, the killed one still in the DDS graph) is taken as its "
+      "successor when no wrench was taken for this long (wall time) before its unbroken "
+      "stream (single_writer.py)", unit="s", bounds=(1e-3, 3600.0), live=True),
     P("min_ground_truth_subscribers", INTEGER, 0, "wait for this many ground-truth readers "
       "before sample 0", bounds=(0, 100)),
     P("min_odometry_subscribers", INTEGER, 1, "wait for this many readers of the measured "

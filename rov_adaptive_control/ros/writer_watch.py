@@ -5,8 +5,12 @@ resolved topic name an endpoint uses, and, for a subscription, its matched-publi
 and feeds both to a SingleWriter. The graph query costs a few hundred us, so it runs on the
 node's 1 Hz health check and whenever the matched count changes; `changed` (the count only,
 about 1 us) runs before each message is used, so that a second writer is seen with its first
-message: DDS matches a writer with the reader before any of its data can arrive.
+message: DDS matches a writer with the reader before any of its data can arrive. A reader
+that gives a silence (its own stale timeout) lets a restarted writer succeed a killed one
+that the graph still lists (single_writer.py), timed on the steady clock.
 """
+import time
+
 from rclpy.qos import QoSCompatibility, qos_check_compatible
 
 from rov_adaptive_control.ros.endpoints import type_name
@@ -34,13 +38,16 @@ class WriterWatch:
     endpoint : the node's subscription of the stream (a reader: its matched count is used), or
     its own publisher of it (a writer watching for a second one: the graph alone).
     what : the stream in words, for the messages.
+    silence_s : for a reader, a callable giving the succession's silence in s (the reader's
+    stale timeout, read at each message: a live parameter); None: no succession.
     """
 
-    def __init__(self, node, endpoint, what: str):
+    def __init__(self, node, endpoint, what: str, silence_s=None):
         self.node = node
         self.endpoint = endpoint
         self.is_reader = hasattr(endpoint, "get_publisher_count")
         self.rule = SingleWriter(endpoint.topic_name, what)
+        self._silence_s = silence_s
         self.poll()
 
     def _matched(self) -> int:
@@ -54,7 +61,9 @@ class WriterWatch:
                 self.node.get_logger().error(self.rule.note())
             else:
                 self.node.get_logger().info(f"one writer of {self.rule.what} "
-                                            f"({self.rule.topic}) again")
+                                            f"({self.rule.topic}) again" + (
+                                                f": {self.rule.succession_note}"
+                                                if self.rule.counters["successions"] else ""))
 
     def admit(self, info=None) -> bool:
         """Whether the message just taken (info: its MessageInfo dict, or None) may be used;
@@ -62,4 +71,11 @@ class WriterWatch:
         if self.is_reader and self._matched() != self.rule.matched:
             self.poll()
         sequence = None if info is None else info.get("publication_sequence_number")
-        return self.rule.admit(sequence)
+        if self._silence_s is None:
+            return self.rule.admit(sequence)
+        self.rule.silence_s = self._silence_s()
+        successions = self.rule.counters["successions"]
+        admitted = self.rule.admit(sequence, time.monotonic())
+        if self.rule.counters["successions"] != successions:
+            self.node.get_logger().warn(self.rule.note())
+        return admitted

@@ -171,8 +171,11 @@ def test_realtime_plant_takes_no_wrench_while_two_writers_are_matched(ros_contex
 
     from conftest import DEADLINE_S
 
+    # the second writer is of the same node and numbers from 1: only the conflict rule here,
+    # no succession (test/ros/test_writer_succession.py), however long the matching takes
     plant = PlantNode(context=ros_context, parameter_overrides=[
-        Parameter("mode", value="realtime"), Parameter("start_publishers", value=[""])])
+        Parameter("mode", value="realtime"), Parameter("start_publishers", value=[""]),
+        Parameter("succession_silence_s", value=3600.0)])
     writers = Node("two_writers", context=ros_context)
     try:
         applied = record_applied(plant)

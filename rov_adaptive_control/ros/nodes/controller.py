@@ -208,16 +208,24 @@ class ControllerNode(Node):
                                        self._on_window_message, STATE_QOS)
         # One writer per stream (single_writer.py): each input, and the output, whose second
         # writer would be a second controller on this vehicle.
-        self.writers = {"odometry": WriterWatch(self, self.odom_sub, "odometry"),
+        # A restarted writer succeeds its killed predecessor (still in the graph until its
+        # DDS lease ends) once the stream was silent for the input's own stale timeout.
+        def limit(name):
+            return lambda: getattr(self.supervisor.limits, name)
+        self.writers = {"odometry": WriterWatch(self, self.odom_sub, "odometry",
+                                                limit("odometry_timeout_s")),
                         "reference window": WriterWatch(self, self.window_sub,
-                                                        "reference window"),
+                                                        "reference window",
+                                                        limit("reference_timeout_s")),
                         "applied wrench": WriterWatch(self, self.applied_sub,
-                                                      "applied wrench"),
+                                                      "applied wrench",
+                                                      limit("odometry_timeout_s")),
                         "wrench": WriterWatch(self, self.wrench_pub, "wrench")}
         if self.use_sim_time:
             self.clock_sub = subscription(self, ClockMsg, "/clock", self._on_clock_message,
                                           CLOCK_QOS)
-            self.writers["clock"] = WriterWatch(self, self.clock_sub, "clock")
+            self.writers["clock"] = WriterWatch(self, self.clock_sub, "clock",
+                                                limit("clock_timeout_s"))
         self.arm_srv = self.create_service(Trigger, "~/arm", self._on_arm)
         self.disarm_srv = self.create_service(Trigger, "~/disarm", self._on_disarm)
         # One period h: a stale input gives the zero wrench within its timeout plus h.
@@ -675,7 +683,10 @@ class ControllerNode(Node):
                 notes.append(note)
         for what, watch in self.writers.items():
             watch.poll()
-            if watch.rule.conflict:
+            if watch.rule.conflict and not watch.rule.refusing:
+                level = max(level, WARN)
+                notes.append(watch.rule.note())
+            elif watch.rule.conflict:
                 level = ERROR
                 notes.insert(0, watch.rule.note() + (
                     ": two controllers on one vehicle" if what == "wrench" else

@@ -127,7 +127,9 @@ class PlantNode(Node):
         else:
             self.wrench_sub = subscription(self, JointState, p["thruster_command_topic"],
                                            self._on_thruster_command, STATE_QOS)
-        self.wrench_writers = WriterWatch(self, self.wrench_sub, "wrench")
+        self.wrench_writers = WriterWatch(
+            self, self.wrench_sub, "wrench",
+            lambda: self.get_parameter("succession_silence_s").value)
         self.applied_pub = publisher(self, WrenchStamped, p["applied_wrench_topic"], STREAM_QOS)
 
         self.started = False
@@ -376,7 +378,7 @@ class PlantNode(Node):
     def _realtime_tick(self) -> None:
         self._release_held_back()       # sample n's wrench did not come
         tau = self.tau_by_sample.pop(self.plant.n, None)
-        if self.wrench_writers.rule.conflict:
+        if self.wrench_writers.rule.refusing:
             self.tau_by_sample.clear()  # kept before the second writer was seen
             tau = None
         if tau is None:
@@ -414,7 +416,9 @@ class PlantNode(Node):
         level = DiagnosticStatus.WARN if bad or unheard else DiagnosticStatus.OK
         self.wrench_writers.poll()
         writers = self.wrench_writers.rule
-        if writers.conflict:
+        if writers.conflict and not writers.refusing:
+            level, message = max(level, DiagnosticStatus.WARN), writers.note() + "; " + message
+        elif writers.conflict:
             level, message = DiagnosticStatus.ERROR, writers.note() + \
                 f": applying the {'previous' if self.hold_stale else 'zero'} wrench"
         if self.state_lost:
