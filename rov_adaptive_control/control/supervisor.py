@@ -522,6 +522,24 @@ class Supervisor:
             return True
         return False
 
+    def take_applied(self, n: int, tau, bound=None, for_p_bar: bool = True) -> str:
+        """The input rule for the plant's applied wrench over sample n (tau (6,) N and N m,
+        FRD), as the controller node reads it; the verdict, which the caller counts:
+          "ignored" : beyond bound ((6,) what the thrusters can give, |tau_i| <= bound_i
+                      with a 1e-9 relative margin; None: no bound), or a sample neither
+                      answered last nor (for_p_bar) held by offer_applied;
+          "taken"   : for the last answered sample; p_bar's tau_n when for_p_bar;
+          "ahead"   : (for_p_bar) a later sample's, held by offer_applied.
+        for_p_bar: use_applied_wrench (p_bar's tau_n is the applied wrench); without it a
+        "taken" wrench only feeds the caller's thruster failure detector."""
+        if bound is not None and np.any(np.abs(tau) > np.asarray(bound) * (1.0 + 1e-9)):
+            return "ignored"
+        if n != self.last_answered:
+            return "ahead" if for_p_bar and self.offer_applied(n, tau) else "ignored"
+        if for_p_bar:
+            self.offer_applied(n, tau)
+        return "taken"
+
     def _take_applied_ahead(self, n: int) -> None:
         """After the law's step of n: the applied wrench held for n becomes p_bar's tau_n;
         the held ones of earlier samples are no longer needed."""

@@ -1117,3 +1117,37 @@ def test_no_wait_at_the_first_sample_after_a_gap_or_while_tripped():
     assert [a.n for a in feed(sup, 2)] == [2]                   # a gap: 1 was never stepped
     sup.trip("test")
     assert [a.kind for a in feed(sup, 3)] == ["failsafe"]
+
+
+# --- the applied wrench's input rule (Supervisor.take_applied, the controller node's verdict) ---
+def test_take_applied_ignores_a_wrench_beyond_what_the_thrusters_give():
+    """Mutation caught: the bound check dropped (a forged 1e6 N 'applied' wrench in p_bar)."""
+    sup, _ = clocked(10)
+    bound = np.full(6, 100.0)
+    assert sup.take_applied(10, np.full(6, 100.0 * (1 + 1e-10)), bound) == "taken"
+    assert sup.take_applied(10, np.r_[0.0, 0.0, -100.001, 0.0, 0.0, 0.0], bound) == "ignored"
+    assert len(sup.law.applied) == 1
+    assert sup.take_applied(10, np.full(6, 1e6), None) == "taken"     # no bound known
+
+
+def test_take_applied_takes_the_last_answer_holds_a_later_one_and_ignores_older():
+    sup, _ = clocked(10)
+    assert sup.take_applied(9, np.ones(6)) == "ignored"             # answered before
+    assert sup.take_applied(10, np.zeros(6)) == "taken"
+    np.testing.assert_array_equal(sup.law.applied[-1], np.zeros(6))
+    sup.clock(int(round(11 * H * 1e9)), 0.0)
+    assert sup.take_applied(11, np.full(6, 2.0)) == "ahead"         # held for p_bar
+    assert sup.take_applied(13, np.zeros(6)) == "ignored"           # beyond the horizon
+    feed(sup, 11)
+    np.testing.assert_array_equal(sup.law.applied[-1], np.full(6, 2.0))
+
+
+def test_take_applied_without_use_applied_wrench_leaves_p_bar_alone():
+    """Without use_applied_wrench the applied wrench is only the failure detector's input:
+    the last answer's is taken (for the caller), nothing is held or given to p_bar.
+    Mutation caught: for_p_bar ignored."""
+    sup, _ = clocked(10)
+    assert sup.take_applied(10, np.zeros(6), for_p_bar=False) == "taken"
+    sup.clock(int(round(11 * H * 1e9)), 0.0)
+    assert sup.take_applied(11, np.zeros(6), for_p_bar=False) == "ignored"
+    assert sup.law.applied == []

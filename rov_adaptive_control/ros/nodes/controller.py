@@ -566,30 +566,22 @@ class ControllerNode(Node):
 
     def _on_applied_wrench(self, msg: WrenchStamped) -> None:
         """The wrench the plant applied over sample n, which comes before odometry n+1:
-        p_bar's tau_n (use_applied_wrench) and the failure detector's input. Taken within
-        what the thrusters can give, for the last sample answered; with use_applied_wrench
-        also for a sample not answered yet (a late answer: the plant applied its stale-policy
-        wrench), held by the supervisor for p_bar until the law has stepped it
-        (`applied_wrenches_ahead`); else ignored and counted. Odometry n+1 that came first
+        p_bar's tau_n (use_applied_wrench) and the failure detector's input. The input rule
+        (within what the thrusters give; the last sample answered, or held ahead) is the
+        supervisor's take_applied; its verdict is counted here (`applied_wrenches`,
+        `applied_wrenches_ahead`, `applied_wrenches_ignored`). Odometry n+1 that came first
         waits for it up to applied_wrench_wait_s and is answered here."""
         try:
             n, tau = rc.sample_wrench(msg, self.h_s)
         except ValueError as exc:
             self._refuse("applied wrench", exc)
             return
-        bound = self.wrench_bound
-        if bound is not None and np.any(np.abs(tau) > bound * (1.0 + 1e-9)):
-            self.counters["applied_wrenches_ignored"] += 1
-            return
-        if n != self.supervisor.last_answered:
-            if self.use_applied_wrench and self.supervisor.offer_applied(n, tau):
-                self.counters["applied_wrenches_ahead"] += 1
-            else:
-                self.counters["applied_wrenches_ignored"] += 1
+        verdict = self.supervisor.take_applied(n, tau, self.wrench_bound,
+                                               self.use_applied_wrench)
+        if verdict != "taken":
+            self.counters[f"applied_wrenches_{verdict}"] += 1
             return
         self.counters["applied_wrenches"] += 1
-        if self.use_applied_wrench:
-            self.supervisor.offer_applied(n, tau)
         if self.thruster_loop is not None:
             failed = self.thruster_loop.applied(n, tau)
             if failed is not None:
