@@ -40,7 +40,7 @@
     tau_max: [10000.0, 10000.0, 10000.0, 10000.0, 10000.0, 10000.0]
     # DAC refuses gains that break (42)-(43) for h; read-only
     enforce_sampling_conditions: true
-    # failsafe when the odometry skips more than this many samples (mission time) [samples]; [1, 1000000]; read-only when lock_safety_limits is true
+    # failsafe when the odometry skips more than this many samples (mission time); rov-mission sets the samples in 0.15 s (at least 3) in realtime [samples]; [1, 1000000]; read-only when lock_safety_limits is true
     input_timeout_samples: 3
     # failsafe when the newest reference window is older than this many samples at t_n (mission time); 8 = a 10-sample window less the two samples the law needs, so that a reference node lagging within its window is not a fault [samples]; [1, 1000000]; read-only when lock_safety_limits is true
     reference_timeout_samples: 8

@@ -152,7 +152,8 @@ ADAPTIVE_CONTROLLER = NodeParameters("adaptive_controller", (
     P("enforce_sampling_conditions", BOOL, CONFIG.enforce_sampling_conditions, "DAC refuses "
       "gains that break (42)-(43) for h"),
     _limit("input_timeout_samples", "failsafe when the odometry skips more than this many "
-           "samples (mission time)", "samples"),
+           "samples (mission time); rov-mission sets the samples in 0.15 s (at least 3) in "
+           "realtime", "samples"),
     _limit("reference_timeout_samples", "failsafe when the newest reference window is older "
            "than this many samples at t_n (mission time); 8 = a 10-sample window less the two "
            "samples the law needs, so that a reference node lagging within its window is not a "

@@ -105,9 +105,21 @@ REALTIME_CAP_FACTOR = 2.0
 # when it comes first (the executor does not keep the plant's order of the two): the run
 # then equals the offline one whatever the machine's load.
 LOCKSTEP_APPLIED_WAIT_S = 5.0
+# In real time the odometry gap that trips the controller's latched failsafe keeps its span
+# in time whatever h: the default input_timeout_samples (3) is 0.15 s at the paper's h = 0.05 s
+# but 30 ms at 100 Hz, shorter than the 40-130 ms scheduling stalls of a shared machine
+# (docs/benchmarks.md), and one such stall then stops the vehicle for good.
+REALTIME_INPUT_GAP_S = 0.15
 # No new sample for this long (wall s) is no progress: above the plant's default
 # wrench_timeout_s (30 s), after which a lock-step plant advances without a wrench.
 STALL_TIMEOUT_S = 120.0
+
+
+def realtime_input_timeout_samples(h_s: float) -> int:
+    """input_timeout_samples of a real-time run at sampling period h_s (s): the samples in
+    REALTIME_INPUT_GAP_S, and never fewer than the declaration's default."""
+    default = ADAPTIVE_CONTROLLER["input_timeout_samples"].default
+    return max(default, math.ceil(REALTIME_INPUT_GAP_S / h_s - 1e-9))
 
 
 def default_timeout_s(duration_s: float, h_s: float, mode: str) -> float:
@@ -334,6 +346,9 @@ def node_commands(args, config_dir: Path) -> dict:
                                        f"applied_wrench_wait_s:={LOCKSTEP_APPLIED_WAIT_S!r}"]
         own["reference_path"] += [f"min_reference_subscribers:={taps}",
                                   f"min_window_subscribers:={1 + recorder}"]  # + controller
+    else:
+        own["adaptive_controller"].append(
+            f"input_timeout_samples:={realtime_input_timeout_samples(args.values['h_s'])}")
     nodes = NODES
     if args.fault_relay is not None:
         own["plant_sim"] += [f"odometry_topic:={FAULT_RELAY['input_topic'].default}",

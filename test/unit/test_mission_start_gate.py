@@ -34,3 +34,22 @@ def test_real_time_and_overrides():
     commands = node_commands(parse_args(
         ["--param", "adaptive_controller:min_state_subscribers:=0"]), Path("/config"))
     assert commands["adaptive_controller"][-1] == "min_state_subscribers:=0"   # the user's last
+
+
+def timeout_samples(commands):
+    return [int(a.partition(":=")[2]) for a in commands["adaptive_controller"]
+            if a.startswith("input_timeout_samples:=")]
+
+
+@pytest.mark.parametrize("h, samples", [(0.05, 3), (0.1, 3), (0.01, 15), (0.004, 38),
+                                        (0.0075, 20)])
+def test_real_time_gap_limit_keeps_its_span_in_time(h, samples):
+    """input_timeout_samples in real time: the samples in 0.15 s, at least the default 3;
+    lock-step keeps the declaration's value (the parameters file's)."""
+    argv = ["--mode", "realtime", "--h", str(h)]
+    assert timeout_samples(node_commands(parse_args(argv), Path("/config"))) == [samples]
+    assert timeout_samples(node_commands(parse_args(["--h", str(h)]), Path("/config"))) == []
+    user = node_commands(parse_args(argv + ["--param",
+                                            "adaptive_controller:input_timeout_samples:=5"]),
+                         Path("/config"))
+    assert timeout_samples(user)[-1] == 5                              # the user's wins
