@@ -48,6 +48,7 @@ from pathlib import Path
 
 from rov_adaptive_control.ros import transport
 from rov_adaptive_control.ros.nodes.plant import LATE_CAUSES
+from rov_adaptive_control.sim.latency import parse_worst
 
 
 HERE = Path(__file__).resolve().parent
@@ -64,15 +65,25 @@ THRUSTER_ARGS = {
 }
 
 
-def _core_bench():
-    """bench/core_bench.py as a module (bench/ is not a package): cpu_model, spread."""
-    spec = importlib.util.spec_from_file_location("core_bench", HERE / "core_bench.py")
+def _bench_module(name: str):
+    """bench/NAME.py as a module (bench/ is not a package)."""
+    spec = importlib.util.spec_from_file_location(name, HERE / f"{name}.py")
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module
 
 
+def _core_bench():
+    """bench/core_bench.py: cpu_model, spread."""
+    return _bench_module("core_bench")
+
+
 CORE = _core_bench()
+SCHED = _bench_module("sched_stats")
+# Real time: /proc of the mission's processes and /proc/stat read this often, s.
+SCHED_PERIOD_S = 0.5
+# ... and the CPU-per-sample window starts this far into the loop, s (start-up is not in it).
+SCHED_SKIP_S = 2.0
 
 
 def vm_rss_mb(pid: int) -> float:
@@ -167,17 +178,24 @@ def run_mission(mode: str, h_s: float, duration_s: float, memory: bool = False,
                 "--timeout", repr(timeout_s), *extra_args]
         proc = subprocess.Popen(argv, env=env, stdin=subprocess.DEVNULL,
                                 stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-        pids, rss, next_read = None, [], 0.0
+        pids, rss, next_read, next_sched, sched = None, [], 0.0, 0.0, []
         while proc.poll() is None:
             executor.spin_once(timeout_sec=0.05)
+            if pids is None and (out / "pids.json").is_file():
+                with contextlib.suppress(json.JSONDecodeError):
+                    pids = json.loads((out / "pids.json").read_text())
             if memory and time.monotonic() >= next_read:
                 next_read = time.monotonic() + 1.0
-                if pids is None and (out / "pids.json").is_file():
-                    with contextlib.suppress(json.JSONDecodeError):
-                        pids = json.loads((out / "pids.json").read_text())
                 n = probe.latest_sample()
                 if pids is not None and 0 <= n < steps - 1:
                     rss.append((n, {name: vm_rss_mb(pids[name]) for name in NODE_NAMES}))
+            if mode == "realtime" and pids is not None and time.monotonic() >= next_sched:
+                next_sched = time.monotonic() + SCHED_PERIOD_S
+                plant = probe.plant or {}
+                sched.append(SCHED.reading(
+                    dict(pids, dds_bench=os.getpid()),
+                    sample=int(plant["sample"]) if plant.get("started") == "True" else -1,
+                    finished=plant.get("finished") == "True"))
         err = proc.stderr.read().decode(errors="replace")
         if proc.returncode != 0:
             logs = {p.name: p.read_text()[-2000:] for p in out.glob("*.log")}
@@ -186,7 +204,7 @@ def run_mission(mode: str, h_s: float, duration_s: float, memory: bool = False,
             executor.spin_once(timeout_sec=0.05)
         metrics = json.loads((out / "metrics.json").read_text())
         return dict(steps=steps, clock=probe.clock_recv_ns, plant=probe.plant, metrics=metrics,
-                    rss=rss, controller=probe.controller)
+                    rss=rss, controller=probe.controller, sched=sched)
 
 
 def lockstep_rate(duration_s: float, repeats: int) -> dict:
@@ -233,7 +251,21 @@ def realtime_run(h_s: float, duration_s: float, extra_args=()) -> dict:
             "figures_from": "metrics.json" if rt.get("from_final_status") else "probe",
             "failsafe_trips": int(controller.get("failsafe_trips", -1)),
             "load_average_1min_start": load_start,
-            "load_average_1min_end": os.getloadavg()[0]}
+            "load_average_1min_end": os.getloadavg()[0],
+            **sched_figures(r["sched"], h_s, plant.get("wrench_latency_worst", ""))}
+
+
+def sched_figures(readings: list, h_s: float, worst_text: str) -> dict:
+    """The kernel's view of a run (bench/sched_stats.py): "cpu" (each process's CPU per
+    sample and as cores, run-queue wait, switches, and the steal time, between the first
+    reading SCHED_SKIP_S into the loop and the last before the plant finished) and "worst"
+    (each of the plant's worst latencies beside the readings around it)."""
+    skip = SCHED_SKIP_S / h_s
+    running = [r for r in readings if r["sample"] >= skip and not r["finished"]]
+    out = {"cpu": SCHED.window_figures(running[0], running[-1], h_s)
+           if len(running) >= 2 else None}
+    out["worst"] = SCHED.attribute(parse_worst(worst_text), readings)
+    return out
 
 
 def run_line(i: int, runs: int, rec: dict) -> str:
@@ -244,7 +276,26 @@ def run_line(i: int, runs: int, rec: dict) -> str:
             f"({rec['late_wrenches']} of {rec['steps']}: {causes}), latency p50 "
             f"{rec['latency_p50_ms']:.2f} p99 {rec['latency_p99_ms']:.2f} max "
             f"{rec['latency_max_ms']:.1f} ms, failsafe trips {rec['failsafe_trips']}, load "
-            f"{rec['load_average_1min_start']:.2f}-{rec['load_average_1min_end']:.2f}")
+            f"{rec['load_average_1min_start']:.2f}-{rec['load_average_1min_end']:.2f}"
+            + sched_line(rec))
+
+
+def sched_line(rec: dict) -> str:
+    """The kernel's figures of a run in a few words: CPU per sample per process, steal,
+    and the worst latency's interval."""
+    cpu = rec.get("cpu")
+    if not cpu:
+        return ""
+    text = "; CPU us/sample " + ", ".join(
+        f"{name} {p['cpu_us_per_sample']:.0f}" for name, p in cpu["processes"].items()) \
+        + f"; steal {cpu['steal_ms']:.0f} ms in {cpu['window_s']:.0f} s"
+    worst = (rec.get("worst") or [None])[0]
+    if worst and worst.get("interval_s") is not None:
+        waits = ", ".join(f"{name} {p['run_queue_wait_ms']:.1f}"
+                          for name, p in worst["processes"].items())
+        text += (f"; worst {worst['latency_ms']:.1f} ms: steal {worst['steal_ms']:.1f} ms, "
+                 f"run-queue wait ms {waits} in those {worst['interval_s']:.2f} s")
+    return text
 
 
 def realtime_figures(duration_s: float, repeats: int, h_s: float = 0.01, extra_args=(),

@@ -388,6 +388,7 @@ class MissionMonitor(Node):
         out["wrench_latency_samples"] = int(plant["wrench_latency_samples"])
         out.update({f"wrench_latency_{q}_ms": float(plant[f"wrench_latency_{q}_ms"])
                     for q in ("p50", "p99", "max")})
+        out["wrench_latency_worst"] = plant.get("wrench_latency_worst", "")
         return {"realtime": out}
 
     def write_timeseries(self, path) -> bool:

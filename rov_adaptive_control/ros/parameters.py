@@ -22,7 +22,7 @@ from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityP
 from rov_adaptive_control.parameters import common
 from rov_adaptive_control.parameters.declaration import (BOOL, DOUBLE, DOUBLE_ARRAY, INTEGER,
                                                          STRING, STRING_ARRAY)
-from rov_adaptive_control.ros import scheduling, transport
+from rov_adaptive_control.ros import profiling, scheduling, transport
 from rov_adaptive_control.ros.executor import LeanExecutor
 from rov_adaptive_control.ros.launcher import die_with_parent
 
@@ -236,7 +236,8 @@ def run_node(node_class, args=None, kernels: bool = False) -> None:
     exit_code = 0
     try:
         freeze_startup_objects()
-        rclpy.spin(node, executor)
+        with profiling.profiled(node_class.__name__):   # ROV_PROFILE_DIR (off: nothing)
+            rclpy.spin(node, executor)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except RunEnded as end:

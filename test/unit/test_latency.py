@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from rov_adaptive_control.sim.latency import LatencyHistogram
+from rov_adaptive_control.sim.latency import LatencyHistogram, parse_worst, worst_text
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
@@ -37,3 +37,27 @@ def test_empty_and_invalid_arguments():
         LatencyHistogram().quantile(0.0)
     with pytest.raises(ValueError, match="bin_s"):
         LatencyHistogram(bin_s=0.1, max_s=0.01)
+
+
+def test_worst_keeps_the_largest_latencies_with_their_tags_largest_first():
+    hist = LatencyHistogram(worst_kept=3)
+    latencies = [0.001, 0.033, 0.002, 0.5, 0.004, 0.033, 0.0001]
+    for i, x in enumerate(latencies):
+        hist.add(x, tag=i)
+    assert hist.worst() == [(0.5, 3), (0.033, 1), (0.033, 5)]
+    assert LatencyHistogram().worst() == []
+    untagged = LatencyHistogram(worst_kept=1)
+    untagged.add(-1.0)
+    assert untagged.worst() == [(0.0, None)]
+
+
+def test_worst_text_reads_back():
+    hist = LatencyHistogram(worst_kept=2)
+    for n, x in enumerate([0.0012, 0.0331, 0.0009]):
+        hist.add(x, tag=(n, 1_765_000_000_000_000_000 + n))
+    text = worst_text(hist.worst())
+    assert text == "33.100@1@1765000000000000001, 1.200@0@1765000000000000000"
+    assert parse_worst(text) == [(33.1, 1, 1765000000000000001), (1.2, 0, 1765000000000000000)]
+    assert parse_worst("") == [] and worst_text([]) == ""
+    with pytest.raises(ValueError):
+        parse_worst("33.1@1")

@@ -43,7 +43,10 @@ and late_plant.
 Wrench latency (both modes): from odometry n handed to DDS to the first wrench stamped t_n
 received by this node (the reader's DDS reception time stamp; the wrench is applied at the
 next tick in real time, at once in lock-step), in a 10 us histogram; its p50, p99 and max are
-in /diagnostics (wrench_latency_*_ms).
+in /diagnostics (wrench_latency_*_ms), and the five worst with their sample and when its
+odometry was sent (wrench_latency_worst: "ms@n@sent_ns, ...", system clock ns), so that a
+benchmark can set each beside the machine's counters of that moment (hypervisor steal, the
+processes' run-queue wait).
 Perimeter (any local process can publish a wrench): every wrench applied is clamped to the
 plant's own wrench_limit (|tau_i| <= wrench_limit[i], counted in `clamped_wrenches`, WARN),
 whatever the controller's tau_max. A sample the plant cannot integrate (a stage's pitch at
@@ -71,7 +74,7 @@ from rov_adaptive_control.health import RECENT_WINDOW_S, RecentCounts
 from rov_adaptive_control.ros import conversions as rc
 from rov_adaptive_control.ros.endpoints import publisher, subscription, unheard_note
 from rov_adaptive_control.ros.writer_watch import WriterWatch
-from rov_adaptive_control.sim.latency import LatencyHistogram
+from rov_adaptive_control.sim.latency import LatencyHistogram, worst_text
 from rov_adaptive_control.parameters.plant import PLANT_SIM, scenario as plant_scenario
 from rov_adaptive_control.ros.parameters import (CLOCK_QOS, DIAGNOSTICS_TOPIC, STATE_QOS,
                                                  STREAM_QOS, RunEnded, declare_parameters,
@@ -329,7 +332,7 @@ class PlantNode(Node):
         if sent_ns is None:
             return
         received_ns = info["received_timestamp"]
-        self.wrench_latency.add((received_ns - sent_ns) * 1e-9)
+        self.wrench_latency.add((received_ns - sent_ns) * 1e-9, (n, sent_ns))
         if n in self._late_unexplained:
             self._late_unexplained.discard(n)
             source_ns = info["source_timestamp"]
@@ -434,6 +437,7 @@ class PlantNode(Node):
         items += [("wrench_latency_samples", latency.count)]
         items += [(f"wrench_latency_{name}_ms", rc.fmt(latency.quantile(q) * 1e3))
                   for name, q in (("p50", 0.5), ("p99", 0.99), ("max", 1.0))]
+        items += [("wrench_latency_worst", worst_text(latency.worst()))]
         return rc.status("plant_sim", level, message, items)
 
     def _publish_diagnostics(self, final: bool = False) -> None:
