@@ -84,10 +84,57 @@ def header_stamp_ns(raw: bytes) -> int:
     std_msgs/Header (Odometry, WrenchStamped...), read without deserializing it: after the
     4-byte encapsulation (its second byte: 1 little-endian, 0 big-endian) come stamp.sec
     (int32) and stamp.nanosec (uint32). InputError ("structure") for anything else."""
+    sec, nanosec = struct.unpack_from(_cdr_byte_order(raw) + "iI", raw, 4)
+    return sec * NS_PER_S + nanosec
+
+
+def _cdr_byte_order(raw: bytes) -> str:
+    """struct's byte order of a CDR message (XCDR1: encapsulation 0 0 big-endian, 0 1
+    little-endian); InputError ("structure") for anything else or fewer than 12 bytes."""
     if len(raw) < 12 or raw[0] != 0 or raw[1] not in (0, 1):
         raise InputError("structure", f"not a CDR message with a header ({len(raw)} bytes)")
-    sec, nanosec = struct.unpack_from("<iI" if raw[1] else ">iI", raw, 4)
-    return sec * NS_PER_S + nanosec
+    return "<" if raw[1] else ">"
+
+
+def _cdr_string(raw: bytes, offset: int, order: str) -> tuple:
+    """(text, offset after it) of the CDR string at payload offset `offset` (from the end of
+    the 4-byte encapsulation): a uint32 length (with the NUL), aligned to 4, then the bytes."""
+    offset += -offset % 4
+    (length,) = struct.unpack_from(order + "I", raw, 4 + offset)
+    start = 4 + offset + 4
+    if length < 1 or start + length > len(raw) or raw[start + length - 1] != 0:
+        raise InputError("structure", "a string of the message runs past its bytes")
+    return raw[start:start + length - 1].decode(), offset + 4 + length
+
+
+# nav_msgs/Odometry after its two frame ids: pose (position 3, orientation x y z w), its
+# covariance 36, twist (linear 3, angular 3), its covariance 36, all float64.
+_ODOMETRY_DOUBLES = 3 + 4 + 36 + 6 + 36
+
+
+class _Quaternion:
+    """x, y, z, w of a quaternion read from bytes (what quaternion_msg_to_wxyz reads)."""
+    __slots__ = ("x", "y", "z", "w")
+
+    def __init__(self, x, y, z, w):
+        self.x, self.y, self.z, self.w = x, y, z, w
+
+
+def odometry_bytes_to_state(raw: bytes) -> tuple:
+    """odometry_to_state of a serialized (CDR) nav_msgs/Odometry, read from its bytes
+    without building the message (deserialize_message makes some twenty Python objects per
+    sample): the same (eta, nu), bit for bit, and the same refusals; InputError
+    ("structure") for bytes that are not an Odometry."""
+    order = _cdr_byte_order(raw)
+    try:
+        frame_id, offset = _cdr_string(raw, 8, order)
+        child_frame_id, offset = _cdr_string(raw, offset, order)
+        offset += -offset % 8
+        v = struct.unpack_from(f"{order}{_ODOMETRY_DOUBLES}d", raw, 4 + offset)
+    except (struct.error, UnicodeDecodeError) as exc:
+        raise InputError("structure", f"not an Odometry: {exc}") from None
+    return _odometry_state(frame_id, child_frame_id, v[0:3], _Quaternion(*v[3:7]), v[7:43],
+                           v[43:49], v[49:85])
 
 
 def sample_index_ns(t_ns: int, h_s: float, tolerance_s: float = 1e-6) -> int:
@@ -131,9 +178,15 @@ def eta_to_pose(pose, eta) -> None:
 
 def pose_to_eta(pose) -> np.ndarray:
     """eta (6,) of a geometry_msgs/Pose (psi wrapped to (-pi, pi])."""
+    p = pose.position
+    return _eta((p.x, p.y, p.z), pose.orientation)
+
+
+def _eta(position, orientation) -> np.ndarray:
+    """eta (6,) of a position (3,) and a quaternion with attributes w, x, y, z."""
     eta = np.empty(6)
-    eta[:3] = (pose.position.x, pose.position.y, pose.position.z)
-    eta[3:] = quaternion_to_euler(quaternion_msg_to_wxyz(pose.orientation))
+    eta[:3] = position
+    eta[3:] = quaternion_to_euler(quaternion_msg_to_wxyz(orientation))
     return eta
 
 
@@ -174,16 +227,24 @@ def odometry_to_state(msg: Odometry) -> tuple:
     """(eta (6,), nu (6,)) of an Odometry in world_ned / base_link_frd; InputError (a
     ValueError) for another frame, a non-finite value in ANY field (covariances included: a
     NaN there means a broken estimator upstream) or a bad quaternion."""
-    if msg.header.frame_id != WORLD_FRAME or msg.child_frame_id != BODY_FRAME:
+    p, t = msg.pose.pose.position, msg.twist.twist
+    return _odometry_state(msg.header.frame_id, msg.child_frame_id, (p.x, p.y, p.z),
+                           msg.pose.pose.orientation, msg.pose.covariance,
+                           (t.linear.x, t.linear.y, t.linear.z,
+                            t.angular.x, t.angular.y, t.angular.z), msg.twist.covariance)
+
+
+def _odometry_state(frame_id: str, child_frame_id: str, position, orientation,
+                    pose_covariance, twist6, twist_covariance) -> tuple:
+    """(eta, nu) of an odometry's fields (a message's or its bytes'): its rules."""
+    if frame_id != WORLD_FRAME or child_frame_id != BODY_FRAME:
         raise InputError("frame", f"odometry must be {WORLD_FRAME} -> {BODY_FRAME}, got "
-                         f"{msg.header.frame_id!r} -> {msg.child_frame_id!r}")
-    p = msg.pose.pose.position
-    nu = twist_to_vector6(msg.twist.twist)
-    if not (math.isfinite(p.x) and math.isfinite(p.y) and math.isfinite(p.z)
-            and np.isfinite(nu).all() and np.isfinite(msg.pose.covariance).all()
-            and np.isfinite(msg.twist.covariance).all()):
+                         f"{frame_id!r} -> {child_frame_id!r}")
+    nu = np.array(twist6, dtype=float)
+    if not (_finite(*position) and np.isfinite(nu).all()
+            and np.isfinite(pose_covariance).all() and np.isfinite(twist_covariance).all()):
         raise InputError("non_finite", "odometry holds non-finite values")
-    return pose_to_eta(msg.pose.pose), nu
+    return _eta(position, orientation), nu
 
 
 # --- wrench -----------------------------------------------------------------------------------
@@ -302,22 +363,70 @@ def references_to_window(stamp: Time, samples, h_s: float, t0_index: int,
     cache = {} if cache is None else cache
     points = []
     for k, sample in enumerate(samples):
-        parts = cache.get(t0_index + k)
-        if parts is None:
-            tf = Transform()
-            tf.translation.x, tf.translation.y, tf.translation.z = \
-                (float(v) for v in sample.eta_r[:3])
-            set_quaternion_msg(tf.rotation, *sample.eta_r[3:])
-            vel = Twist()
-            vector6_to_twist(vel, sample.eta_r_dot)
-            parts = cache[t0_index + k] = (tf, vel)
-        point = MultiDOFJointTrajectoryPoint(transforms=[parts[0]], velocities=[parts[1]])
-        dt_ns = int(round(k * h_s * NS_PER_S))
-        point.time_from_start.sec = dt_ns // NS_PER_S
-        point.time_from_start.nanosec = dt_ns % NS_PER_S
+        tf, vel = _window_point(sample, t0_index + k, cache)
+        point = MultiDOFJointTrajectoryPoint(transforms=[tf], velocities=[vel])
+        point.time_from_start.sec, point.time_from_start.nanosec = _time_from_start(k, h_s)
         points.append(point)
     msg.points = points
     return msg
+
+
+def window_to_bytes(stamp: Time, samples, h_s: float, t0_index: int, cache=None) -> bytes:
+    """references_to_window serialized (little-endian CDR, what rclpy's publish takes as
+    bytes) without building the message: deserialized, the very same message. A window's
+    ten points made some hundred Python objects per sample and their conversion was most
+    of the reference node's CPU time; cache as references_to_window's."""
+    cache = {} if cache is None else cache
+    out = bytearray(b"\x00\x01\x00\x00")
+    out += struct.pack("<iI", stamp.sec, stamp.nanosec)
+    _put_string(out, WORLD_FRAME)
+    _put(out, 4, "<I", 1)
+    _put_string(out, WINDOW_JOINT)
+    _put(out, 4, "<I", len(samples))
+    for k, sample in enumerate(samples):
+        tf, vel = _window_point(sample, t0_index + k, cache)
+        t, q, v, w = tf.translation, tf.rotation, vel.linear, vel.angular
+        _put(out, 4, "<I", 1)           # one transform
+        _put(out, 8, "<7d", t.x, t.y, t.z, q.x, q.y, q.z, q.w)
+        _put(out, 4, "<I", 1)           # one velocity
+        _put(out, 8, "<6d", v.x, v.y, v.z, w.x, w.y, w.z)
+        _put(out, 4, "<I", 0)           # no accelerations
+        _put(out, 4, "<iI", *_time_from_start(k, h_s))
+    return bytes(out)
+
+
+def _put(out: bytearray, alignment: int, fmt: str, *values) -> None:
+    """Append values packed by fmt at the next offset (from the end of the encapsulation)
+    that is a multiple of alignment, the gap zero-filled."""
+    out += bytes(-(len(out) - 4) % alignment)
+    out += struct.pack(fmt, *values)
+
+
+def _put_string(out: bytearray, text: str) -> None:
+    data = text.encode() + b"\x00"
+    _put(out, 4, "<I", len(data))
+    out += data
+
+
+def _window_point(sample, n: int, cache) -> tuple:
+    """(Transform, Twist) of window point n: eta_r, eta_r_dot of sample; from cache when
+    there, else made and cached."""
+    parts = cache.get(n)
+    if parts is None:
+        tf = Transform()
+        tf.translation.x, tf.translation.y, tf.translation.z = \
+            (float(v) for v in sample.eta_r[:3])
+        set_quaternion_msg(tf.rotation, *sample.eta_r[3:])
+        vel = Twist()
+        vector6_to_twist(vel, sample.eta_r_dot)
+        parts = cache[n] = (tf, vel)
+    return parts
+
+
+def _time_from_start(k: int, h_s: float) -> tuple:
+    """(sec, nanosec) of k h."""
+    dt_ns = int(round(k * h_s * NS_PER_S))
+    return dt_ns // NS_PER_S, dt_ns % NS_PER_S
 
 
 def window_to_references(msg: MultiDOFJointTrajectory, h_s: float, cache=None) -> dict:
@@ -329,25 +438,88 @@ def window_to_references(msg: MultiDOFJointTrajectory, h_s: float, cache=None) -
     one point and the conversion is the costly part: a point whose raw values equal the
     cached ones reuses that sample (values that passed the checks before pass them again);
     a changed point, a re-planned reference, is checked and converted anew."""
+    def points():
+        for point in msg.points:
+            if not (point.transforms and point.velocities):
+                yield None, None
+                continue
+            tf = point.transforms[0]
+            t, q, v = tf.translation, tf.rotation, point.velocities[0]
+            yield (int(point.time_from_start.sec) * NS_PER_S
+                   + int(point.time_from_start.nanosec),
+                   (t.x, t.y, t.z, q.w, q.x, q.y, q.z, v.linear.x, v.linear.y, v.linear.z,
+                    v.angular.x, v.angular.y, v.angular.z))
+
+    return _window_references(msg.header.frame_id, stamp_to_ns(msg.header.stamp), points(),
+                              h_s, cache)
+
+
+def window_bytes_to_references(raw: bytes, h_s: float, cache=None) -> dict:
+    """window_to_references of a serialized (CDR) MultiDOFJointTrajectory, read from its
+    bytes without building the message (its ten points would be some hundred Python
+    objects per sample): the same samples, bit for bit, and the same refusals; InputError
+    ("structure") for bytes that are not such a window."""
+    order = _cdr_byte_order(raw)
+    try:
+        (sec, nanosec) = struct.unpack_from(order + "iI", raw, 4)
+        frame_id, offset = _cdr_string(raw, 8, order)
+        offset += -offset % 4
+        (joints,) = struct.unpack_from(order + "I", raw, 4 + offset)
+        offset += 4
+        if joints > len(raw):
+            raise InputError("structure", f"a window of {joints} joints in {len(raw)} bytes")
+        for _ in range(joints):
+            _, offset = _cdr_string(raw, offset, order)
+        offset += -offset % 4
+        (count,) = struct.unpack_from(order + "I", raw, 4 + offset)
+        offset += 4
+        if count > len(raw):
+            raise InputError("structure", f"a window of {count} points in {len(raw)} bytes")
+        points = []
+        for _ in range(count):
+            values = []
+            for doubles in (7, 6, 6):   # transforms, velocities, accelerations
+                offset += -offset % 4
+                (n_items,) = struct.unpack_from(order + "I", raw, 4 + offset)
+                offset += 4
+                if n_items:
+                    offset += -offset % 8
+                    if offset + 8 * doubles * n_items > len(raw):
+                        raise InputError("structure", "a window point runs past its bytes")
+                    values.append(struct.unpack_from(f"{order}{doubles}d", raw, 4 + offset))
+                    offset += 8 * doubles * n_items
+                else:
+                    values.append(None)
+            offset += -offset % 4
+            k_sec, k_nanosec = struct.unpack_from(order + "iI", raw, 4 + offset)
+            offset += 8
+            tf, v = values[0], values[1]
+            points.append((None, None) if tf is None or v is None else
+                          (k_sec * NS_PER_S + k_nanosec,
+                           (tf[0], tf[1], tf[2], tf[6], tf[3], tf[4], tf[5], *v)))
+    except (struct.error, UnicodeDecodeError) as exc:
+        raise InputError("structure", f"not a reference window: {exc}") from None
+    return _window_references(frame_id, sec * NS_PER_S + nanosec, points, h_s, cache)
+
+
+def _window_references(frame_id: str, stamp_ns: int, points, h_s: float, cache) -> dict:
+    """window_to_references of a window's fields: points yields (time_from_start ns, raw
+    values: translation x y z, rotation w x y z, velocity linear x y z, angular x y z) per
+    point, (None, None) for a point without transform or velocity."""
     from rov_adaptive_control.model.kinematics import J_inv
 
-    if msg.header.frame_id != WORLD_FRAME:
+    if frame_id != WORLD_FRAME:
         raise InputError("frame", f"reference window must be in {WORLD_FRAME}, got "
-                         f"{msg.header.frame_id!r}")
-    n0 = sample_index(msg.header.stamp, h_s)
+                         f"{frame_id!r}")
+    n0 = sample_index_ns(stamp_ns, h_s)
     h_ns = h_s * NS_PER_S
     cache = {} if cache is None else cache
     decoded = []
-    for point in msg.points:
-        if not (point.transforms and point.velocities):
+    for k_ns, raw in points:
+        if raw is None:
             raise InputError("structure", "reference window point without transform or "
                              "velocity")
-        k_ns = int(point.time_from_start.sec) * NS_PER_S + int(point.time_from_start.nanosec)
         k = int(round(k_ns / h_ns))
-        tf = point.transforms[0]
-        t, q, v = tf.translation, tf.rotation, point.velocities[0]
-        raw = (t.x, t.y, t.z, q.w, q.x, q.y, q.z, v.linear.x, v.linear.y, v.linear.z,
-               v.angular.x, v.angular.y, v.angular.z)
         n = n0 + k
         held = cache.get(n)
         if held is not None and held[0] == raw:
@@ -356,7 +528,7 @@ def window_to_references(msg: MultiDOFJointTrajectory, h_s: float, cache=None) -
         if not _finite(*raw[:3], *raw[7:]):
             raise InputError("non_finite", f"reference window point {k} holds non-finite "
                              "values")
-        eta_r = np.array([t.x, t.y, t.z, *quaternion_to_euler(quaternion_msg_to_wxyz(q))])
+        eta_r = _eta(raw[:3], _Quaternion(raw[4], raw[5], raw[6], raw[3]))
         eta_r_dot = np.array(raw[7:])
         decoded.append((n, (raw, ReferenceSample(n * h_s, eta_r, eta_r_dot,
                                                  J_inv(eta_r) @ eta_r_dot))))

@@ -37,7 +37,7 @@ def test_a_flood_of_refused_odometry_is_never_deserialized(controller_in_process
     assert c.node.counters["repeats"] - repeats == kinds.count(0)
     assert c.node.counters["stale"] - stale_count == kinds.count(1)
     assert c.node.counters["refused_future"] == kinds.count(2)
-    # the real next sample, as bytes, is deserialized and answered
+    # the real next sample, as bytes, is read from them (not deserialized) and answered
     before = len(c.wrenches)
     c.node._on_window(c.window_msg(3))
     c.node._on_odometry_message(serialize_message(c.odometry_msg(3)),

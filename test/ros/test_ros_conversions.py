@@ -132,3 +132,178 @@ def test_status_key_values_read_back_exactly():
     parsed = rc.status_values(st)
     np.testing.assert_array_equal(rc.status_vector(parsed, "v", 3), values)
     assert parsed["k"] == "1"
+
+
+def _odometry_variants():
+    """Odometry messages whose frame ids shift the doubles' alignment, with noise
+    covariances, and the bad ones the rules refuse."""
+    rng = np.random.default_rng(7)
+    out = []
+    for k in range(6):
+        eta = rng.normal(size=6) * [10, 10, 5, 0.3, 0.3, 3]
+        nu = rng.normal(size=6)
+        out.append(rc.state_to_odometry(rc.sample_stamp(k, H), eta, nu, rng.random(6),
+                                        rng.random(6)))
+    for frame, child in (("world_ned", "base_link"), ("w", "base_link_frd"),
+                         ("world_ned_", "base_link_frd"), ("", "")):
+        msg = rc.state_to_odometry(rc.sample_stamp(3, H), np.zeros(6), np.zeros(6))
+        msg.header.frame_id, msg.child_frame_id = frame, child
+        out.append(msg)
+    for field in ("pose", "twist"):
+        msg = rc.state_to_odometry(rc.sample_stamp(4, H), np.zeros(6), np.zeros(6))
+        covariance = np.array(getattr(msg, field).covariance)
+        covariance[35] = np.nan
+        getattr(msg, field).covariance = covariance
+        out.append(msg)
+    msg = rc.state_to_odometry(rc.sample_stamp(5, H), np.zeros(6), np.zeros(6))
+    msg.pose.pose.orientation.w = 0.5       # far from a unit quaternion
+    out.append(msg)
+    msg = rc.state_to_odometry(rc.sample_stamp(5, H), np.zeros(6), np.zeros(6))
+    msg.pose.pose.orientation.w = 1.005     # close: renormalised
+    out.append(msg)
+    msg = rc.state_to_odometry(rc.sample_stamp(6, H), np.zeros(6), np.zeros(6))
+    msg.twist.twist.angular.z = np.inf
+    out.append(msg)
+    return out
+
+
+def _outcome(convert, arg):
+    try:
+        eta, nu = convert(arg)
+    except ValueError as exc:
+        return ("refused", exc.kind, str(exc))
+    return ("state", eta.tobytes(), nu.tobytes())
+
+
+def test_the_odometry_state_read_from_its_bytes_is_the_messages_bit_for_bit():
+    """The controller reads odometry's state from the serialized bytes (no message built):
+    the same eta, nu to the bit, and the same refusal (kind and text), for every message,
+    whatever the frame ids' lengths do to the alignment of the doubles behind them."""
+    from nav_msgs.msg import Odometry
+    from rclpy.serialization import deserialize_message, serialize_message
+
+    outcomes = []
+    for msg in _odometry_variants():
+        raw = serialize_message(msg)
+        expected = _outcome(rc.odometry_to_state, deserialize_message(raw, Odometry))
+        assert _outcome(rc.odometry_bytes_to_state, raw) == expected
+        outcomes.append(expected[:2] if expected[0] == "refused" else expected[0])
+    assert outcomes.count("state") == 7
+    assert [o for o in outcomes if o != "state"] == [("refused", "frame")] * 4 + [
+        ("refused", "non_finite")] * 2 + [("refused", "quaternion"), ("refused", "non_finite")]
+
+
+def test_bytes_that_are_no_odometry_are_refused_as_structure():
+    from rclpy.serialization import serialize_message
+
+    raw = serialize_message(rc.state_to_odometry(rc.sample_stamp(1, H), np.zeros(6),
+                                                 np.zeros(6)))
+    wrench = serialize_message(rc.tau_to_wrench(rc.sample_stamp(1, H), np.ones(6)))
+    for bad in (raw[:-8], raw[:20], wrench, raw[:12] + b"\xff\xff\xff\x7f" + raw[16:],
+                b"\x00\x07" + raw[2:]):
+        with pytest.raises(ValueError) as info:
+            rc.odometry_bytes_to_state(bad)
+        assert info.value.kind == "structure"
+
+
+def _window_variants():
+    """Reference windows: plain ones (several lengths, frame ids and joint names that shift
+    the alignment), one with accelerations and two transforms, and the bad ones."""
+    from geometry_msgs.msg import Transform, Twist
+
+    path = make_path("paper_mission")
+    plain = lambda n0, k=10: rc.references_to_window(  # noqa: E731
+        rc.sample_stamp(n0, H), [path.sample((n0 + i) * H) for i in range(k)], H, n0)
+    out = [plain(0), plain(33, 3), plain(120, 17)]
+    for frame, joints in (("world_ned", ["a", "bcdefgh"]), ("world_ned", []), ("map", None)):
+        msg = plain(5, 4)
+        msg.header.frame_id = frame
+        if joints is not None:
+            msg.joint_names = joints
+        out.append(msg)
+    extra = plain(40, 4)
+    extra.points[1].accelerations = [Twist()]
+    extra.points[2].transforms = list(extra.points[2].transforms) + [Transform()]
+    out.append(extra)
+    for edit in ("nan", "quaternion", "no velocity", "off grid"):
+        msg = plain(50, 5)
+        if edit == "nan":
+            msg.points[3].velocities[0].linear.y = float("nan")
+        elif edit == "quaternion":
+            msg.points[1].transforms[0].rotation.w = 3.0
+        elif edit == "no velocity":
+            msg.points[2].velocities = []
+        else:
+            msg.header.stamp.nanosec += 100_000
+        out.append(msg)
+    return out
+
+
+def _references_outcome(convert, arg, cache):
+    try:
+        refs = convert(arg, H, cache)
+    except ValueError as exc:
+        return ("refused", exc.kind, str(exc))
+    return ("references", [(n, r.t_s, r.eta_r.tobytes(), r.eta_r_dot.tobytes(),
+                            r.v_r.tobytes()) for n, r in sorted(refs.items())])
+
+
+def test_the_window_read_from_its_bytes_is_the_messages_bit_for_bit():
+    """The controller reads reference windows from their serialized bytes (no message
+    built): the same samples to the bit, the same refusals (kind and text) and the same
+    cache, for every window, with and without the cache of the windows before."""
+    from rclpy.serialization import deserialize_message, serialize_message
+    from trajectory_msgs.msg import MultiDOFJointTrajectory
+
+    kinds = []
+    cache_msg, cache_raw = {}, {}
+    for msg in _window_variants():
+        raw = serialize_message(msg)
+        back = deserialize_message(raw, MultiDOFJointTrajectory)
+        for caches in ((None, None), (cache_msg, cache_raw)):
+            expected = _references_outcome(rc.window_to_references, back, caches[0])
+            assert _references_outcome(rc.window_bytes_to_references, raw,
+                                       caches[1]) == expected
+        kinds.append(expected[0] if expected[0] == "references" else expected[1])
+        assert sorted(cache_raw) == sorted(cache_msg)
+        assert all(cache_raw[n][0] == cache_msg[n][0] for n in cache_msg)
+    assert kinds == ["references"] * 5 + ["frame", "references", "non_finite",
+                                          "quaternion", "structure", "stamp"]
+
+
+def test_bytes_that_are_no_window_are_refused_as_structure():
+    from rclpy.serialization import serialize_message
+
+    path = make_path("paper_mission")
+    raw = serialize_message(rc.references_to_window(
+        rc.sample_stamp(3, H), [path.sample((3 + i) * H) for i in range(3)], H, 3))
+    odometry = serialize_message(rc.state_to_odometry(rc.sample_stamp(3, H), np.zeros(6),
+                                                      np.zeros(6)))
+    count_at = 4 + 8 + 4 + len("world_ned") + 1
+    count_at += -count_at % 4
+    huge_joints = raw[:count_at] + b"\xff\xff\xff\x0f" + raw[count_at + 4:]
+    for bad in (raw[:-10], raw[:30], odometry, huge_joints, b"\x00\x07" + raw[2:]):
+        with pytest.raises(ValueError) as info:
+            rc.window_bytes_to_references(bad, H)
+        assert info.value.kind == "structure"
+
+
+@pytest.mark.parametrize("n0, k", [(0, 3), (7, 10), (123_457, 17)])
+def test_the_window_bytes_are_the_serialized_window(n0, k):
+    """The reference node publishes its windows as bytes made without the message:
+    deserialized, they are the message references_to_window makes, field by field, and
+    as long as rclpy's serialization of it; the point cache is shared as before."""
+    from rclpy.serialization import deserialize_message, serialize_message
+    from trajectory_msgs.msg import MultiDOFJointTrajectory
+
+    path = make_path("paper_mission")
+    samples = [path.sample((n0 + i) * H) for i in range(k)]
+    stamp = rc.sample_stamp(n0, H)
+    cache = {}
+    raw = rc.window_to_bytes(stamp, samples, H, n0, cache)
+    msg = rc.references_to_window(stamp, samples, H, n0)
+    assert deserialize_message(raw, MultiDOFJointTrajectory) == msg
+    assert len(raw) == len(serialize_message(msg))
+    assert sorted(cache) == list(range(n0, n0 + k))
+    assert rc.window_bytes_to_references(raw, H).keys() == \
+        rc.window_to_references(msg, H).keys()

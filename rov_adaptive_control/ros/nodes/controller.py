@@ -38,8 +38,8 @@ With use_sim_time nothing is answered before the first /clock (WARN "waiting for
 and /diagnostics is ERROR naming them), a jump of it (back, or forward beyond a bound) is
 refused until confirmed by the messages after it (the supervisor's clock rule), and a
 confirmed backward jump resets the loop (failsafe, initial estimates, history cleared).
-rclpy's own /clock subscription (the node's ROS clock: the onboard sample timer, message
-stamps) is not filtered.
+The node's ROS clock (the onboard sample timer, message stamps) is set from the /clock
+messages this reader admits (ros/sim_time.py: rclpy's own /clock reader is removed).
 lock_safety_limits (read-only) makes tau_max, the timeouts and the input ranges read-only;
 lock_gains (read-only) refuses every set of the gains that can destabilise the law (design,
 K_p, K_v, M_lower, gamma, tau2_rule). Use both on a vehicle in the water, where a wrong
@@ -57,6 +57,9 @@ linear = x, y, z m, angular = phi, theta, psi rad), nu_error (TwistStamped, base
 linear = u, v, w m/s, angular = p, q, r rad/s) and internals (std_msgs/Float64MultiArray,
 entries labelled in layout.dim[0].label: control/internals.py). Their values come from the
 supervisor's answer (the law's step, or the failsafe's tracking errors), not from here.
+The state and each internal are built and published only while a reader is matched (they
+are volatile: an unmatched reader would get nothing either way), so that a vehicle with
+nobody plotting spends nothing on them.
 
 Live parameters (on-set callback): each value is checked by its declaration
 (rov_adaptive_control.parameters.controller: type, length, range, one of, gamma's count for the
@@ -90,6 +93,7 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from rov_adaptive_control.ros import conversions as rc
 from rov_adaptive_control.ros.endpoints import publisher, subscription, unheard_note
+from rov_adaptive_control.ros.sim_time import clock_setter
 from rov_adaptive_control.ros.writer_watch import WriterWatch
 from rov_adaptive_control.control.internals import internals, labels
 from rov_adaptive_control.control.onboard import OnboardSampler
@@ -205,7 +209,7 @@ class ControllerNode(Node):
         self.odom_sub = subscription(self, Odometry, g("odometry_topic"),
                                      self._on_odometry_message, STREAM_QOS, raw=True)
         self.window_sub = subscription(self, MultiDOFJointTrajectory, g("window_topic"),
-                                       self._on_window_message, STATE_QOS)
+                                       self._on_window_message, STATE_QOS, raw=True)
         # One writer per stream (single_writer.py): each input, and the output, whose second
         # writer would be a second controller on this vehicle.
         # A restarted writer succeeds its killed predecessor (still in the graph until its
@@ -221,11 +225,14 @@ class ControllerNode(Node):
                                                       "applied wrench",
                                                       limit("odometry_timeout_s")),
                         "wrench": WriterWatch(self, self.wrench_pub, "wrench")}
+        self._set_ros_clock = None
         if self.use_sim_time:
             self.clock_sub = subscription(self, ClockMsg, "/clock", self._on_clock_message,
                                           CLOCK_QOS)
             self.writers["clock"] = WriterWatch(self, self.clock_sub, "clock",
                                                 limit("clock_timeout_s"))
+            # the ROS clock from this reader's admitted messages, not from a second reader
+            self._set_ros_clock = clock_setter(self)
         self.arm_srv = self.create_service(Trigger, "~/arm", self._on_arm)
         self.disarm_srv = self.create_service(Trigger, "~/disarm", self._on_disarm)
         # One period h: a stale input gives the zero wrench within its timeout plus h.
@@ -419,6 +426,8 @@ class ControllerNode(Node):
 
     def _on_clock_message(self, msg: ClockMsg, info) -> None:
         if self._admitted("clock", info):
+            if self._set_ros_clock is not None:
+                self._set_ros_clock(msg)
             self._on_clock(msg)
 
     def _on_clock(self, msg: ClockMsg) -> None:
@@ -438,9 +447,13 @@ class ControllerNode(Node):
                                throttle_duration_sec=5.0)
         return False
 
-    def _on_window_message(self, msg: MultiDOFJointTrajectory, info) -> None:
+    def _on_window_message(self, raw: bytes, info) -> None:
+        """A serialized reference window from its one writer, read from its bytes
+        (conversions.window_bytes_to_references: the message itself is never built)."""
         if self._admitted("reference window", info):
-            self._on_window(msg)
+            self._offer_window(lambda: rc.header_stamp_ns(raw),
+                               lambda: rc.window_bytes_to_references(raw, self.h_s,
+                                                                     self._window_cache))
 
     def _on_applied_wrench_message(self, msg: WrenchStamped, info) -> None:
         if self._admitted("applied wrench", info):
@@ -449,32 +462,38 @@ class ControllerNode(Node):
     def _on_odometry_message(self, raw: bytes, info) -> None:
         """Serialized odometry from its one writer: refused or dropped on its stamp alone
         where it can be (stale, a repeat inside its period, beyond the horizon), before the
-        deserialization that costs most of a message (docs/benchmarks.md, flood_bench)."""
+        conversion that costs most of a message (docs/benchmarks.md, flood_bench); on the
+        sample grid the state is then read from the bytes too (conversions.
+        odometry_bytes_to_state: the message itself is never built), in timer mode the
+        message is deserialized."""
         if not self._admitted("odometry", info):
             return
         if self.onboard is None:
-            try:
-                n = rc.sample_index_ns(rc.header_stamp_ns(raw), self.h_s)
-            except ValueError as exc:
-                self._refuse("odometry", exc)
-                return
-            if not self.supervisor.odometry_wanted(n, self._wall_s(), self._now_ns()):
-                return                  # counted
+            self._offer_grid_odometry(lambda: rc.header_stamp_ns(raw),
+                                      lambda: rc.odometry_bytes_to_state(raw))
+            return
         try:
             msg = deserialize_message(raw, Odometry)
         except Exception as exc:       # noqa: BLE001 - any undecodable bytes are a refusal
             self._refuse("odometry", ValueError(f"cannot deserialize: {exc}"))
             return
-        self._on_odometry(msg, None if self.onboard is not None else n)
+        self._on_odometry(msg)
 
     def _on_window(self, msg: MultiDOFJointTrajectory) -> None:
+        """A reference window message."""
+        self._offer_window(lambda: rc.stamp_to_ns(msg.header.stamp),
+                           lambda: rc.window_to_references(msg, self.h_s, self._window_cache))
+
+    def _offer_window(self, stamp_ns, references) -> None:
+        """A window: its stamp (stamp_ns(), ns), then, if the supervisor wants it, its
+        samples (references(): {n: ReferenceSample}); either's refusal is counted."""
         supervisor = self.supervisor
         now_ns = self._now_ns()
         try:
-            n0 = rc.sample_index(msg.header.stamp, self.h_s)
+            n0 = rc.sample_index_ns(stamp_ns(), self.h_s)
             if not supervisor.window_wanted(n0, now_ns):
                 return                  # counted; its points are not cached
-            refs = rc.window_to_references(msg, self.h_s, self._window_cache)
+            refs = references()
         except (ValueError, IndexError) as exc:
             self._refuse("reference window", exc)
             return
@@ -504,20 +523,24 @@ class ControllerNode(Node):
         if self.supervisor.odometry_wanted(n, wall_s, now_ns):
             self._publish(self.supervisor.offer_odometry(n, eta_m, nu_m, wall_s, now_ns))
 
-    def _on_odometry(self, msg: Odometry, wanted_n=None) -> None:
-        """An odometry message; wanted_n: its sample, already found wanted on its stamp."""
+    def _on_odometry(self, msg: Odometry) -> None:
+        """An odometry message."""
         if self.onboard is not None:
             self._offer_onboard(msg)
             return
+        self._offer_grid_odometry(lambda: rc.stamp_to_ns(msg.header.stamp),
+                                  lambda: rc.odometry_to_state(msg))
+
+    def _offer_grid_odometry(self, stamp_ns, state) -> None:
+        """Odometry on the sample grid: its stamp (stamp_ns(), ns), then, if the supervisor
+        wants that sample, its state (state(): eta_m, nu_m); either's refusal is counted."""
         supervisor = self.supervisor
         wall_s, now_ns = self._wall_s(), self._now_ns()
         try:
-            n = wanted_n
-            if n is None:
-                n = rc.sample_index(msg.header.stamp, self.h_s)
-                if not supervisor.odometry_wanted(n, wall_s, now_ns):
-                    return              # counted; not worth converting
-            eta_m, nu_m = rc.odometry_to_state(msg)
+            n = rc.sample_index_ns(stamp_ns(), self.h_s)
+            if not supervisor.odometry_wanted(n, wall_s, now_ns):
+                return                  # counted; not worth converting
+            eta_m, nu_m = state()
         except ValueError as exc:
             self._refuse("odometry", exc)
             return
@@ -538,7 +561,7 @@ class ControllerNode(Node):
             self.wrench_pub.publish(msg)
             if self.thruster_pub is not None:
                 self._publish_thruster_command(answer)
-            if answer.kind == CONTROL:
+            if answer.kind == CONTROL and self.state_pub.get_subscription_count():
                 self.state_pub.publish(self.state_status(answer))
             if answer.kind in (CONTROL, FAILSAFE):
                 self.publish_internals(answer, msg.header.stamp)
@@ -627,19 +650,24 @@ class ControllerNode(Node):
         core: control/internals.py) on the INTERNALS_TOPICS, stamped t_n."""
         d = answer.step
         pubs, msgs = self.internals_pubs, self._internals_msgs
-        pubs["wrench_law"].publish(rc.fill_wrench(msgs["wrench_law"], stamp, d.tau))
-        pubs["wrench_applied"].publish(rc.fill_wrench(msgs["wrench_applied"], stamp,
-                                                      answer.tau))
-        pubs["eta_error"].publish(rc.fill_twist(msgs["eta_error"], stamp, rc.WORLD_FRAME,
-                                                d.eta_err))
-        pubs["nu_error"].publish(rc.fill_twist(msgs["nu_error"], stamp, rc.BODY_FRAME,
-                                               d.nu_err))
-        n_blocks = len(d.U_norms)
-        array = self._internals_arrays.get(n_blocks)
-        if array is None:
-            array = self._internals_arrays[n_blocks] = rc.labelled_array(labels(n_blocks))
-        array.data = internals(answer, self.h_s).tolist()
-        pubs["internals"].publish(array)
+        if pubs["wrench_law"].get_subscription_count():
+            pubs["wrench_law"].publish(rc.fill_wrench(msgs["wrench_law"], stamp, d.tau))
+        if pubs["wrench_applied"].get_subscription_count():
+            pubs["wrench_applied"].publish(rc.fill_wrench(msgs["wrench_applied"], stamp,
+                                                          answer.tau))
+        if pubs["eta_error"].get_subscription_count():
+            pubs["eta_error"].publish(rc.fill_twist(msgs["eta_error"], stamp, rc.WORLD_FRAME,
+                                                    d.eta_err))
+        if pubs["nu_error"].get_subscription_count():
+            pubs["nu_error"].publish(rc.fill_twist(msgs["nu_error"], stamp, rc.BODY_FRAME,
+                                                   d.nu_err))
+        if pubs["internals"].get_subscription_count():
+            n_blocks = len(d.U_norms)
+            array = self._internals_arrays.get(n_blocks)
+            if array is None:
+                array = self._internals_arrays[n_blocks] = rc.labelled_array(labels(n_blocks))
+            array.data = internals(answer, self.h_s).tolist()
+            pubs["internals"].publish(array)
 
     def _state_message(self, n_blocks: int) -> DiagnosticStatus:
         """The state message with its keys, for n_blocks estimate blocks (DAC 15, DAAC 16)."""

@@ -47,6 +47,7 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory
 from rov_adaptive_control.health import RECENT_WINDOW_S, RecentCounts
 from rov_adaptive_control.ros import conversions as rc
 from rov_adaptive_control.ros.endpoints import publisher, subscription
+from rov_adaptive_control.ros.sim_time import clock_setter
 from rov_adaptive_control.ros.start_gate import StartGate
 from rov_adaptive_control.ros.writer_watch import WriterWatch
 from rov_adaptive_control.parameters.reference import REFERENCE_PATH
@@ -106,6 +107,8 @@ class ReferenceNode(Node):
             # One writer of /clock (single_writer.py): a second one (any local process) is
             # refused whole, ERROR in /diagnostics naming every writer.
             self.clock_watch = WriterWatch(self, self.clock_sub, "clock")
+            # the ROS clock from this reader's admitted messages, not from a second reader
+            self._set_ros_clock = clock_setter(self)
             self.timer = None
         else:
             self._tick = 0
@@ -132,14 +135,16 @@ class ReferenceNode(Node):
         for cache in (self._cache, self._point_cache):
             for old in [k for k in cache if k < n]:
                 del cache[old]
-        self.window_pub.publish(rc.references_to_window(stamp, samples, self.h_s, n,
-                                                        self._point_cache))
+        self.window_pub.publish(rc.window_to_bytes(stamp, samples, self.h_s, n,
+                                                   self._point_cache))
         self.ref_pub.publish(rc.reference_to_odometry(stamp, samples[0]))
         self.published += 1
         self.last_n = n
 
     def _on_clock_message(self, msg: Clock, info) -> None:
         if self.clock_watch.admit(info):
+            if self._set_ros_clock is not None:
+                self._set_ros_clock(msg)
             self._on_clock(msg)
         else:
             self.get_logger().warn(f"/clock refused: {self.clock_watch.rule.note()}",
