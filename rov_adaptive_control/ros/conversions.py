@@ -223,6 +223,35 @@ def state_to_odometry(stamp: Time, eta, nu, sigma_eta=None, sigma_nu=None) -> Od
     return msg
 
 
+def odometry_to_bytes(stamp: Time, eta, nu, sigma_eta=None, sigma_nu=None) -> bytes:
+    """state_to_odometry serialized (little-endian CDR, what rclpy's publish takes as bytes)
+    without building the message: deserialized, the very same message. The plant publishes
+    two odometries per sample and the reference one; building and converting the message
+    was most of their CPU time per sample after the publish itself."""
+    w, x, y, z = euler_to_quaternion(eta[3], eta[4], eta[5])
+    out = _header_bytes(stamp, WORLD_FRAME)
+    _put_string(out, BODY_FRAME)
+    _put(out, 8, "<7d", float(eta[0]), float(eta[1]), float(eta[2]),
+         float(x), float(y), float(z), float(w))
+    out += struct.pack("<36d", *_diag_covariance(np.zeros(6) if sigma_eta is None else sigma_eta))
+    out += struct.pack("<6d", *(float(v) for v in nu))
+    out += struct.pack("<36d", *_diag_covariance(np.zeros(6) if sigma_nu is None else sigma_nu))
+    return bytes(out)
+
+
+def clock_to_bytes(stamp: Time) -> bytes:
+    """rosgraph_msgs/Clock(clock=stamp) serialized (little-endian CDR)."""
+    return b"\x00\x01\x00\x00" + struct.pack("<iI", stamp.sec, stamp.nanosec)
+
+
+def _header_bytes(stamp: Time, frame_id: str) -> bytearray:
+    """The encapsulation (little-endian CDR) and a std_msgs/Header: a message's start."""
+    out = bytearray(b"\x00\x01\x00\x00")
+    out += struct.pack("<iI", stamp.sec, stamp.nanosec)
+    _put_string(out, frame_id)
+    return out
+
+
 def odometry_to_state(msg: Odometry) -> tuple:
     """(eta (6,), nu (6,)) of an Odometry in world_ned / base_link_frd; InputError (a
     ValueError) for another frame, a non-finite value in ANY field (covariances included: a
@@ -270,6 +299,13 @@ def sample_wrench(msg: WrenchStamped, h_s: float) -> tuple:
     """(n, tau (6,)) of a WrenchStamped on the sample grid n h_s; ValueError otherwise (frame,
     non-finite, off the grid)."""
     return sample_index(msg.header.stamp, h_s), wrench_to_tau(msg)
+
+
+def wrench_to_bytes(stamp: Time, tau) -> bytes:
+    """tau_to_wrench serialized (little-endian CDR) without building the message."""
+    out = _header_bytes(stamp, BODY_FRAME)
+    _put(out, 8, "<6d", *(float(v) for v in tau))
+    return bytes(out)
 
 
 def fill_wrench(msg: WrenchStamped, stamp: Time, tau) -> WrenchStamped:
@@ -377,9 +413,7 @@ def window_to_bytes(stamp: Time, samples, h_s: float, t0_index: int, cache=None)
     ten points made some hundred Python objects per sample and their conversion was most
     of the reference node's CPU time; cache as references_to_window's."""
     cache = {} if cache is None else cache
-    out = bytearray(b"\x00\x01\x00\x00")
-    out += struct.pack("<iI", stamp.sec, stamp.nanosec)
-    _put_string(out, WORLD_FRAME)
+    out = _header_bytes(stamp, WORLD_FRAME)
     _put(out, 4, "<I", 1)
     _put_string(out, WINDOW_JOINT)
     _put(out, 4, "<I", len(samples))

@@ -307,3 +307,35 @@ def test_the_window_bytes_are_the_serialized_window(n0, k):
     assert sorted(cache) == list(range(n0, n0 + k))
     assert rc.window_bytes_to_references(raw, H).keys() == \
         rc.window_to_references(msg, H).keys()
+
+
+def test_the_plants_and_references_bytes_are_their_serialized_messages():
+    """The plant's odometry, ground truth, /clock and applied wrench and the reference's
+    /rov/reference go out as bytes made without the message: deserialized, the very same
+    messages, and as long as rclpy's serialization of them."""
+    from geometry_msgs.msg import WrenchStamped
+    from nav_msgs.msg import Odometry
+    from rclpy.serialization import deserialize_message, serialize_message
+    from rosgraph_msgs.msg import Clock
+
+    rng = np.random.default_rng(11)
+    for n in (0, 1, 77, 123_457):
+        stamp = rc.sample_stamp(n, H)
+        eta = rng.normal(size=6) * [10, 10, 5, 0.3, 0.3, 3]
+        nu = rng.normal(size=6)
+        for sigmas in ((None, None), (rng.random(6), rng.random(6))):
+            msg = rc.state_to_odometry(stamp, eta, nu, *sigmas)
+            raw = rc.odometry_to_bytes(stamp, eta, nu, *sigmas)
+            assert deserialize_message(raw, Odometry) == msg
+            assert len(raw) == len(serialize_message(msg))
+            back = rc.odometry_bytes_to_state(raw)
+            expected = rc.odometry_to_state(msg)
+            assert back[0].tobytes() == expected[0].tobytes()
+            assert back[1].tobytes() == expected[1].tobytes()
+        raw = rc.clock_to_bytes(stamp)
+        assert deserialize_message(raw, Clock) == Clock(clock=stamp)
+        assert raw == serialize_message(Clock(clock=stamp))
+        tau = rng.normal(size=6) * 100
+        raw = rc.wrench_to_bytes(stamp, tau)
+        assert deserialize_message(raw, WrenchStamped) == rc.tau_to_wrench(stamp, tau)
+        assert len(raw) == len(serialize_message(rc.tau_to_wrench(stamp, tau)))

@@ -144,9 +144,10 @@ def test_realtime_plant_holds_clock_and_truth_back_until_the_wrench(ros_context)
                                           Parameter("h_s", value=H)])
     log = []
     for name in ("clock_pub", "truth_pub", "odom_pub", "diag_pub"):
-        def record(msg, name=name):
-            stamp = msg.clock if name == "clock_pub" else msg.header.stamp
-            log.append((name[:-4], rc.sample_index(stamp, H)))
+        def record(msg, name=name):     # the sample's messages go out serialized
+            n = rc.sample_index_ns(rc.header_stamp_ns(msg), H) if isinstance(msg, bytes) \
+                else rc.sample_index(msg.header.stamp, H)
+            log.append((name[:-4], n))
         setattr(getattr(node, name), "publish", record)
 
     def wrench(n, tau=np.zeros(6)):

@@ -149,7 +149,7 @@ class PlantNode(Node):
         self.events_applied = []
         self.wrench_latency = LatencyHistogram()
         self._odometry_sent_ns = {}     # n -> when odometry n was first handed to DDS
-        self._sample_msgs = None        # (clock, truth, odom) of the current sample
+        self._sample_msgs = None        # (clock, truth, odom) of the current sample, serialized
         self._held_back = None          # realtime: (clock, truth) of sample n until wrench n
         self._sample_wall_s = 0.0
         self._last_publish_wall_s = 0.0
@@ -201,12 +201,13 @@ class PlantNode(Node):
         n = self.plant.n
         stamp = rc.sample_stamp(n, self.h_s)
         eta_m, nu_m = self.plant.measure()
-        truth = rc.state_to_odometry(stamp, self.plant.eta, self.plant.nu)
-        odom = rc.state_to_odometry(stamp, eta_m, nu_m, self.sigma_eta, self.sigma_nu)
-        self._sample_msgs = (Clock(clock=stamp), truth, odom)
+        # serialized here, once (conversions: the messages are never built)
+        truth = rc.odometry_to_bytes(stamp, self.plant.eta, self.plant.nu)
+        odom = rc.odometry_to_bytes(stamp, eta_m, nu_m, self.sigma_eta, self.sigma_nu)
+        self._sample_msgs = (rc.clock_to_bytes(stamp), truth, odom)
         self._sample_wall_s = self._wall_s()
 
-    def _publish_bookkeeping(self, clock: Clock, truth: Odometry) -> None:
+    def _publish_bookkeeping(self, clock: bytes, truth: bytes) -> None:
         """/clock and the ground truth of a sample; in real time the diagnostics when due
         as well, so that they too stay out of the control exchange."""
         if self.clock_pub is not None:
@@ -258,8 +259,8 @@ class PlantNode(Node):
             events = step(self.tau_held)
         except StateLost as exc:
             self._lost(exc)
-        self.applied_pub.publish(rc.tau_to_wrench(rc.sample_stamp(n, self.h_s),
-                                                  self.plant.applied_wrench))
+        self.applied_pub.publish(rc.wrench_to_bytes(rc.sample_stamp(n, self.h_s),
+                                                    self.plant.applied_wrench))
         for name in events:
             self.events_applied.append((name, self.plant.t_s))
             self.get_logger().info(f"mass event {name!r} took effect before t = "

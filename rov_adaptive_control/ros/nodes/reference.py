@@ -137,7 +137,7 @@ class ReferenceNode(Node):
                 del cache[old]
         self.window_pub.publish(rc.window_to_bytes(stamp, samples, self.h_s, n,
                                                    self._point_cache))
-        self.ref_pub.publish(rc.reference_to_odometry(stamp, samples[0]))
+        self.ref_pub.publish(rc.odometry_to_bytes(stamp, samples[0].eta_r, samples[0].v_r))
         self.published += 1
         self.last_n = n
 
