@@ -53,7 +53,7 @@ from rov_adaptive_control.parameters.reference import REFERENCE_PATH
 from rov_adaptive_control.parameters.taps import FOXGLOVE_BRIDGE, MCAP_RECORDER
 from rov_adaptive_control.ros.commands import EXIT_NO_ROS, missing_dependency
 from rov_adaptive_control.sim.plant import EXIT_STATE_LOST
-from rov_adaptive_control.ros import scheduling, transport
+from rov_adaptive_control.ros import profiling, scheduling, transport
 from rov_adaptive_control.sim.warm_up import load_kernels
 
 # name, module, parameters file, declarations of the three vehicle nodes
@@ -436,6 +436,7 @@ def _run_in_domain(args, out: Path, config_dir: Path, domain: int) -> int:
     freeze_startup_objects()
     executor.add_node(monitor)
     code = EXIT_OK
+    profile = None
     try:
         env = dict(os.environ)
         loop_env = dict(env, **loop_scheduling(args))
@@ -455,6 +456,9 @@ def _run_in_domain(args, out: Path, config_dir: Path, domain: int) -> int:
         progress, progress_wall = monitor.progress(), started
         last_print = 0.0
         told = False
+        # ROV_PROFILE_DIR (ros/profiling.py): the monitor's spin too, written when it ends
+        profile = profiling.profiled("MissionMonitor")
+        profile.__enter__()
         while True:
             executor.spin_once(timeout_sec=0.05)
             now = time.monotonic()
@@ -499,6 +503,8 @@ def _run_in_domain(args, out: Path, config_dir: Path, domain: int) -> int:
                 last_print = time.monotonic()
                 say(monitor.progress_line())
     finally:
+        if profile is not None:
+            profile.__exit__(None, None, None)
         taps.close(drain=code == EXIT_OK)   # while the nodes run: their last messages get in
         children.stop()
         executor.shutdown(timeout_sec=5.0)
