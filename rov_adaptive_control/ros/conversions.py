@@ -372,13 +372,21 @@ def reference_to_odometry(stamp: Time, sample: ReferenceSample) -> Odometry:
     return state_to_odometry(stamp, sample.eta_r, sample.v_r)
 
 
-def odometry_to_reference(msg: Odometry, h_s: float) -> tuple:
-    """(n, ReferenceSample) of a /rov/reference message; eta_r_dot = J(eta_r) v_r."""
+def odometry_to_reference(msg, h_s: float) -> tuple:
+    """(n, ReferenceSample) of a /rov/reference Odometry (a message, or its CDR bytes);
+    eta_r_dot = J(eta_r) v_r."""
     from rov_adaptive_control.model.kinematics import J
 
-    n = sample_index(msg.header.stamp, h_s)
-    eta_r, v_r = odometry_to_state(msg)
+    n, eta_r, v_r = stamped_odometry(msg, h_s)
     return n, ReferenceSample(n * h_s, eta_r, J(eta_r) @ v_r, v_r)
+
+
+def stamped_odometry(msg, h_s: float) -> tuple:
+    """(n, eta (6,), nu (6,)) of an Odometry on the sample grid: a message
+    (odometry_to_state), or its CDR bytes (odometry_bytes_to_state: not deserialized)."""
+    if isinstance(msg, bytes):
+        return (sample_index_ns(header_stamp_ns(msg), h_s), *odometry_bytes_to_state(msg))
+    return (sample_index(msg.header.stamp, h_s), *odometry_to_state(msg))
 
 
 def references_to_window(stamp: Time, samples, h_s: float, t0_index: int,

@@ -114,11 +114,13 @@ class MissionMonitor(Node):
         namespace = self.get_namespace().rstrip("/")
         self._controller = f"{namespace}/{controller}"
         self._gains_request = None
-        self.streams = [subscription(self, msg_type, topic.default, callback, RUN_READER_QOS)
-                        for msg_type, topic, callback in (
-                            (Odometry, REFERENCE_TOPIC, self._on_reference),
-                            (WrenchStamped, WRENCH_TOPIC, self._on_wrench),
-                            (DiagnosticStatus, STATE_TOPIC, self._on_state))]
+        # the odometries raw: read from their bytes (conversions.stamped_odometry)
+        self.streams = [subscription(self, msg_type, topic.default, callback, RUN_READER_QOS,
+                                     raw=raw)
+                        for msg_type, topic, callback, raw in (
+                            (Odometry, REFERENCE_TOPIC, self._on_reference, True),
+                            (WrenchStamped, WRENCH_TOPIC, self._on_wrench, False),
+                            (DiagnosticStatus, STATE_TOPIC, self._on_state, False))]
         subscription(self, DiagnosticArray, DIAGNOSTICS_TOPIC, self._on_diag, 50)
         subscription(self, ParameterEvent, "/parameter_events", self._on_parameter_event, 100)
         # The parameter clients come after the readers (of this node, and of the taps made
@@ -147,7 +149,7 @@ class MissionMonitor(Node):
             self._ask_reference()
         elif all(s.get_publisher_count() > 0 for s in self.streams):
             subscription(self, Odometry, GROUND_TRUTH_TOPIC.default, self._on_truth,
-                         RUN_READER_QOS)
+                         RUN_READER_QOS, raw=True)
             self.destroy_timer(self.start_timer)
 
     def _request_gains(self):
@@ -189,11 +191,10 @@ class MissionMonitor(Node):
     # --- streams --------------------------------------------------------------------------
     @_refusing(GROUND_TRUTH_TOPIC.default)
     def _on_truth(self, msg):
-        n = rc.sample_index(msg.header.stamp, self.h_s)
-        state = rc.odometry_to_state(msg)
+        n, *state = rc.stamped_odometry(msg, self.h_s)     # bytes: the reader is raw
         if self.wall_first is None:
             self.wall_first = time.perf_counter()
-        self.truth[n] = state
+        self.truth[n] = tuple(state)
         self.newest_truth = max(self.newest_truth, n)
         self._process()
 

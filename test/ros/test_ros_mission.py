@@ -383,3 +383,34 @@ def test_thruster_allocator_mission_is_the_offline_thruster_run(run_mission, tmp
     assert len(mission["t_s"]) == len(offline["t_s"]) == 80
     for name, values in offline.items():
         np.testing.assert_allclose(mission[name], values, rtol=1e-6, atol=1e-9, err_msg=name)
+
+
+def test_the_monitor_reads_ground_truth_and_reference_from_their_bytes(ros_context):
+    """The monitor's odometry readers are raw: the same samples from the bytes as from the
+    messages, and bytes it cannot read are refused and counted."""
+    from rclpy.serialization import serialize_message
+
+    from rov_adaptive_control.ros import conversions as rc
+    from rov_adaptive_control.ros.monitor import MissionMonitor
+
+    scenario = Scenario(duration_s=1.0)
+    path = make_path(scenario.path)
+    monitor = MissionMonitor(scenario, "DAC", "lockstep", context=ros_context)
+    try:
+        assert monitor.streams[0].raw
+        ref = path.sample(2 * 0.05)
+        eta, nu = ref.eta_r + 0.01, np.full(6, 0.1)
+        monitor._on_truth(serialize_message(rc.state_to_odometry(rc.sample_stamp(2, 0.05),
+                                                                 eta, nu)))
+        monitor._on_reference(serialize_message(rc.reference_to_odometry(
+            rc.sample_stamp(2, 0.05), ref)))
+        expected = rc.odometry_to_state(rc.state_to_odometry(rc.sample_stamp(2, 0.05), eta, nu))
+        assert [a.tobytes() for a in monitor.truth[2]] == [a.tobytes() for a in expected]
+        _, from_message = rc.odometry_to_reference(rc.reference_to_odometry(
+            rc.sample_stamp(2, 0.05), ref), 0.05)
+        assert monitor.refs[2].eta_r_dot.tobytes() == from_message.eta_r_dot.tobytes()
+        monitor._on_truth(b"\x00\x01\x00\x00" + bytes(20))
+        monitor._on_reference(b"not cdr")
+        assert monitor.refused == {"/rov/odometry/ground_truth": 1, "/rov/reference": 1}
+    finally:
+        monitor.destroy_node()
