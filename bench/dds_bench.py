@@ -81,7 +81,7 @@ def _core_bench():
 CORE = _core_bench()
 SCHED = _bench_module("sched_stats")
 # Real time: /proc of the mission's processes and /proc/stat read this often, s.
-SCHED_PERIOD_S = 0.5
+SCHED_PERIOD_S = 1.0
 # ... and the CPU-per-sample window starts this far into the loop, s (start-up is not in it).
 SCHED_SKIP_S = 2.0
 
