@@ -70,6 +70,8 @@ FAULT_RELAY_NODE = ("fault_relay", "rov_adaptive_control.ros.nodes.fault_relay",
 # takes its parameters' defaults (no parameters file), the mission's vehicle and h.
 THRUSTER_ALLOCATOR_NODE = ("thruster_allocator", "rov_adaptive_control.ros.nodes.allocator",
                            None, THRUSTER_ALLOCATOR)
+# rov-mission's own nice increment (--monitor-nice): the monitor yields a core to the loop.
+MONITOR_NICE = 10
 # The nodes of the control loop: --rt-priority and --cpus apply to them.
 LOOP_NODES = tuple(name for name, _, _, _ in NODES) + (THRUSTER_ALLOCATOR_NODE[0],)
 # Parameters rclpy declares on every node, which --param may set too.
@@ -176,6 +178,11 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--cpus", default=None, metavar="LIST",
                     help="CPU affinity of the three loop nodes, e.g. 1 or 0,1 (default: "
                     "every CPU)")
+    ap.add_argument("--monitor-nice", type=int, default=MONITOR_NICE, metavar="N",
+                    help="raise the nice value of this process (the mission monitor, an "
+                    "observer of the loop) by N, 0..19, once the nodes are started (they "
+                    "keep the default), so that it takes a core only when the loop does "
+                    f"not want it; 0: off (default {MONITOR_NICE})")
     ap.add_argument("--out", default="out/mission", help="output directory")
     ap.add_argument("--config-dir", default=None,
                     help="directory of the nodes' yaml files (default: the package's "
@@ -234,6 +241,8 @@ def parse_args(argv=None) -> argparse.Namespace:
         for p in args.param:
             parse_override(p, fault_relay=args.fault_relay is not None,
                            allocator=args.thruster_allocator)
+        if not 0 <= args.monitor_nice <= 19:
+            raise ValueError(f"--monitor-nice {args.monitor_nice}: expected 0..19")
         if args.rt_priority is not None:
             scheduling.parse_priority(f"{args.rt_policy}:{args.rt_priority}")
         if args.cpus is not None:
@@ -443,6 +452,7 @@ def _run_in_domain(args, out: Path, config_dir: Path, domain: int) -> int:
         for name, argv in node_commands(args, config_dir).items():
             children.start(name, argv, loop_env if name in LOOP_NODES else env,
                            out / f"{name}.log")
+        scheduling.lower_priority(args.monitor_nice)    # after the children: not theirs
         (out / "pids.json").write_text(json.dumps(
             {"rov-mission": os.getpid(), **{n: p.pid for n, p in children.procs.items()}}))
         say(f"rov-mission: {values['design']}, {scenario.path}, h = {scenario.h_s} s, "

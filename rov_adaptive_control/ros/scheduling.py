@@ -81,3 +81,23 @@ def apply_from_environment(environ=None) -> list:
                 f"{priority} (now {soft}; `ulimit -r`, /etc/security/limits.conf rtprio); "
                 "running with the default policy")
     return lines
+
+
+def lower_priority(increment: int) -> list:
+    """Raise the nice value of every thread of this process by increment (0..19; the OS
+    permits any process to lower its own priority) and return the threads' nice values.
+    rov-mission does it for its monitor once the node processes are started (they do not
+    inherit it): an observer of the loop, it then takes a core only when the loop's
+    processes do not want it (docs/benchmarks.md has the measured effect)."""
+    if not 0 <= increment <= 19:
+        raise ValueError(f"nice increment {increment!r}: expected 0..19")
+    values = []
+    for tid in sorted(int(t) for t in os.listdir("/proc/self/task")):
+        try:
+            nice = os.getpriority(os.PRIO_PROCESS, tid)
+            if increment:
+                os.setpriority(os.PRIO_PROCESS, tid, min(19, nice + increment))
+            values.append(os.getpriority(os.PRIO_PROCESS, tid))
+        except OSError:
+            continue                    # the thread ended meanwhile
+    return values
