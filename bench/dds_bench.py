@@ -261,7 +261,10 @@ def sched_figures(readings: list, h_s: float, worst_text: str) -> dict:
     reading SCHED_SKIP_S into the loop and the last before the plant finished) and "worst"
     (each of the plant's worst latencies beside the readings around it)."""
     skip = SCHED_SKIP_S / h_s
-    running = [r for r in readings if r["sample"] >= skip and not r["finished"]]
+    # the plant's status reaches the probe late on a loaded machine: a reading after the
+    # nodes ended (no threads) is not of the loop
+    running = [r for r in readings if r["sample"] >= skip and not r["finished"]
+               and all(r["procs"].get(name) for name in NODE_NAMES)]
     out = {"cpu": SCHED.window_figures(running[0], running[-1], h_s)
            if len(running) >= 2 else None}
     out["worst"] = SCHED.attribute(parse_worst(worst_text), readings)
