@@ -70,8 +70,9 @@ FAULT_RELAY_NODE = ("fault_relay", "rov_adaptive_control.ros.nodes.fault_relay",
 # takes its parameters' defaults (no parameters file), the mission's vehicle and h.
 THRUSTER_ALLOCATOR_NODE = ("thruster_allocator", "rov_adaptive_control.ros.nodes.allocator",
                            None, THRUSTER_ALLOCATOR)
-# rov-mission's own nice increment (--monitor-nice): the monitor yields a core to the loop.
-MONITOR_NICE = 10
+# rov-mission's own nice increment in real time (--monitor-nice): the monitor yields a core
+# to the loop, and still gets a quarter of a core beside two CPU-bound processes.
+MONITOR_NICE = 5
 # The nodes of the control loop: --rt-priority and --cpus apply to them.
 LOOP_NODES = tuple(name for name, _, _, _ in NODES) + (THRUSTER_ALLOCATOR_NODE[0],)
 # Parameters rclpy declares on every node, which --param may set too.
@@ -178,11 +179,13 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--cpus", default=None, metavar="LIST",
                     help="CPU affinity of the three loop nodes, e.g. 1 or 0,1 (default: "
                     "every CPU)")
-    ap.add_argument("--monitor-nice", type=int, default=MONITOR_NICE, metavar="N",
+    ap.add_argument("--monitor-nice", type=int, default=None, metavar="N",
                     help="raise the nice value of this process (the mission monitor, an "
                     "observer of the loop) by N, 0..19, once the nodes are started (they "
                     "keep the default), so that it takes a core only when the loop does "
-                    f"not want it; 0: off (default {MONITOR_NICE})")
+                    f"not want it; 0: off (default: {MONITOR_NICE} in real time; 0 in "
+                    "lock-step, where the loop runs as fast as its processes go and a "
+                    "monitor that lagged behind would lose samples)")
     ap.add_argument("--out", default="out/mission", help="output directory")
     ap.add_argument("--config-dir", default=None,
                     help="directory of the nodes' yaml files (default: the package's "
@@ -241,6 +244,8 @@ def parse_args(argv=None) -> argparse.Namespace:
         for p in args.param:
             parse_override(p, fault_relay=args.fault_relay is not None,
                            allocator=args.thruster_allocator)
+        if args.monitor_nice is None:
+            args.monitor_nice = MONITOR_NICE if args.values["mode"] == "realtime" else 0
         if not 0 <= args.monitor_nice <= 19:
             raise ValueError(f"--monitor-nice {args.monitor_nice}: expected 0..19")
         if args.rt_priority is not None:

@@ -40,6 +40,6 @@ def test_without_sim_time_nothing_is_removed(ros_context):
     node = Node("plain", context=ros_context)
     try:
         before = list(node.subscriptions)
-        assert clock_setter(node) is None and node.subscriptions == before
+        assert clock_setter(node) is None and list(node.subscriptions) == before
     finally:
         node.destroy_node()

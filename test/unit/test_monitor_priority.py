@@ -36,8 +36,10 @@ def test_every_thread_is_niced_and_a_child_started_before_is_not(increment):
     assert child == base
 
 
-def test_the_flag_defaults_on_and_is_checked(capsys):
-    assert parse_args([]).monitor_nice == MONITOR_NICE > 0
+def test_the_flag_defaults_on_in_real_time_only_and_is_checked(capsys):
+    assert parse_args(["--mode", "realtime"]).monitor_nice == MONITOR_NICE > 0
+    assert parse_args(["--mode", "lockstep"]).monitor_nice == 0
+    assert parse_args(["--mode", "lockstep", "--monitor-nice", "3"]).monitor_nice == 3
     assert parse_args(["--monitor-nice", "0"]).monitor_nice == 0
     for bad in ("-1", "20"):
         with pytest.raises(SystemExit):
