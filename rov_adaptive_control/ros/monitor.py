@@ -29,7 +29,6 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import ParameterEvent
-from rcl_interfaces.srv import GetParameters
 from rclpy.node import Node
 from rclpy.parameter import parameter_value_to_python
 
@@ -41,6 +40,7 @@ from rov_adaptive_control.parameters.controller import ADAPTIVE_CONTROLLER
 from rov_adaptive_control.parameters.reference import REFERENCE_PATH
 from rov_adaptive_control.ros import conversions as rc
 from rov_adaptive_control.ros.endpoints import subscription
+from rov_adaptive_control.ros.parameter_query import ParameterQuery
 from rov_adaptive_control.ros.nodes.plant import LATE_CAUSES
 from rov_adaptive_control.ros.parameters import DIAGNOSTICS_TOPIC, RUN_READER_QOS
 from rov_adaptive_control.sim.metrics import error_norms, is_bounded, summarize
@@ -113,7 +113,6 @@ class MissionMonitor(Node):
         self._K_p_next = None           # a K_p set during the run, from the next sample on
         namespace = self.get_namespace().rstrip("/")
         self._controller = f"{namespace}/{controller}"
-        self._gains_request = None
         # the odometries raw: read from their bytes (conversions.stamped_odometry)
         self.streams = [subscription(self, msg_type, topic.default, callback, RUN_READER_QOS,
                                      raw=raw)
@@ -126,15 +125,10 @@ class MissionMonitor(Node):
         # The parameter clients come after the readers (of this node, and of the taps made
         # before it in the same context): a node that answers a request has received the
         # readers' discovery data before the client's (they arrive in order), so its
-        # volatile writers send this node every sample from 0 on.
-        # Clients of get_parameters only (an AsyncParameterClient would also be one of
-        # set_parameters: the SROS2 policy, made from the graph, would then let this process
-        # tune the controller).
-        self._parameters = self.create_client(GetParameters, f"{self._controller}/get_parameters")
-        self._reference = self.create_client(GetParameters,
-                                             f"{namespace}/{reference}/get_parameters")
-        self._reference_request = None
-        self._reference_answered = False
+        # volatile writers send this node every sample from 0 on. Each query asks again
+        # while no answer comes (an answer can be lost at start-up: ros/parameter_query.py).
+        self._gains = ParameterQuery(self, self._controller, ["K_p"])
+        self._reference = ParameterQuery(self, f"{namespace}/{reference}", ["h_s"])
         # The plant starts when this node reads its ground truth. That reader comes only
         # once the controller (K_p) and the reference (h_s) have answered, and the streams
         # have matched their writers, so that no writer of commands or state (volatile: they
@@ -144,40 +138,14 @@ class MissionMonitor(Node):
     # --- start ----------------------------------------------------------------------------
     def _start_when_ready(self):
         if self.K_p is None:
-            self._request_gains()
-        elif not self._reference_answered:
-            self._ask_reference()
-        elif all(s.get_publisher_count() > 0 for s in self.streams):
+            gains = self._gains.poll()
+            if gains is not None:
+                self.K_p = np.diag(np.asarray(gains[0], dtype=float))
+        elif self._reference.poll() is not None \
+                and all(s.get_publisher_count() > 0 for s in self.streams):
             subscription(self, Odometry, GROUND_TRUTH_TOPIC.default, self._on_truth,
                          RUN_READER_QOS, raw=True)
             self.destroy_timer(self.start_timer)
-
-    def _request_gains(self):
-        if self._gains_request is None and self._parameters.service_is_ready():
-            self._gains_request = self._parameters.call_async(GetParameters.Request(
-                names=["K_p"]))
-            self._gains_request.add_done_callback(self._on_gains)
-
-    def _ask_reference(self):
-        if self._reference_request is None and self._reference.service_is_ready():
-            self._reference_request = self._reference.call_async(GetParameters.Request(
-                names=["h_s"]))
-            self._reference_request.add_done_callback(self._on_reference_answer)
-
-    def _on_reference_answer(self, future):
-        if future.result() is None:     # no answer: ask again at the next check
-            self._reference_request = None
-            return
-        self._reference_answered = True
-
-    def _on_gains(self, future):
-        response = future.result()
-        value = None if response is None or not response.values else \
-            parameter_value_to_python(response.values[0])
-        if value is None:               # not filled in yet: ask again at the next check
-            self._gains_request = None
-            return
-        self.K_p = np.diag(np.asarray(value, dtype=float))
 
     def _on_parameter_event(self, msg: ParameterEvent):
         if msg.node != self._controller:
@@ -332,9 +300,10 @@ class MissionMonitor(Node):
         parts = [f"{name} {len(d)} (from {min(d)})" if d else f"{name} none"
                  for name, d in held.items()]
         final = "plant finished" if self.final is not None else "no final plant status"
-        gains = "" if self.K_p is not None else \
-            f"; K_p not read yet from {self._controller}'s parameters"
-        return f"sample {self.k} waits; held: {', '.join(parts)}; {final}{gains}"
+        unread = "".join(
+            f"; {q.names[0]} not read yet from {q.server}'s parameters ({q.asked} requests)"
+            for q in (self._gains, self._reference) if q.values is None)
+        return f"sample {self.k} waits; held: {', '.join(parts)}; {final}{unread}"
 
     def _norms(self):
         arr = {k: np.array(self.rows[k]).reshape(-1, 6) for k in ("eta_err", "nu_err", "nu_vr")}
