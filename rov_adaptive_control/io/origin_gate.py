@@ -10,6 +10,14 @@ subscribe and unsubscribe: every other request (client publish, service calls, p
 or connection-graph requests) and every binary client message is dropped and counted, so
 the bridge stays read-only whatever the server behind it would accept. There is no
 authentication: anyone on this machine can read the topics served.
+
+A subscription the server refuses for a channel it has just advertised to the session is
+sent again (after RESUBSCRIBE_DELAY_S, doubling, at most SUBSCRIBE_RETRIES times per
+channel), and that refusal is not relayed:
+foxglove-sdk (0.30) queues a channel's advertise to a client before it enters the channel
+in that client's table, so a client that answers the advertise at once can meet "Unknown
+channel ID" when the server's thread was descheduled in between (seen beside a loaded
+machine: the subscription lost, the client never got a message of the channel).
 """
 import asyncio
 import json
@@ -27,6 +35,12 @@ LOCAL_ORIGIN = re.compile(r"(https?)://(localhost|127\.0\.0\.1|\[::1\])(:\d{1,5}
 SUBPROTOCOLS = ("foxglove.sdk.v1", "foxglove.websocket.v1")
 # Client requests let through: reading only.
 READ_ONLY_OPS = ("subscribe", "unsubscribe")
+# The server's refusal of a subscription (a status message) for a channel it does not know.
+UNKNOWN_CHANNEL = re.compile(r"Unknown channel ID: (\d+)")
+# Such a subscription is sent again after RESUBSCRIBE_DELAY_S, then twice as long, at most
+# SUBSCRIBE_RETRIES times per channel (the server's thread is descheduled for that long).
+SUBSCRIBE_RETRIES = 5
+RESUBSCRIBE_DELAY_S = 0.05
 
 
 def client_request_allowed(frame) -> bool:
@@ -46,13 +60,14 @@ class OriginGate:
     ws://127.0.0.1:upstream_port; it runs its own asyncio loop in a daemon thread.
 
     counters : refused_origins (handshakes refused), dropped_requests (client frames not
-    relayed), clients (sessions relayed), clients_connected (sessions open now).
+    relayed), clients (sessions relayed), clients_connected (sessions open now),
+    resubscribed (subscriptions sent again after an advertise-subscribe race).
     """
 
     def __init__(self, host: str, port: int, upstream_port: int):
         self.host, self.upstream_port = host, upstream_port
         self.counters = {"refused_origins": 0, "dropped_requests": 0, "clients": 0,
-                         "clients_connected": 0}
+                         "clients_connected": 0, "resubscribed": 0}
         self._loop = asyncio.new_event_loop()
         self._stopped = None
         ready = threading.Event()
@@ -92,36 +107,108 @@ class OriginGate:
     async def _session(self, client) -> None:
         self.counters["clients"] += 1
         self.counters["clients_connected"] += 1
+        session = _Subscriptions()
         try:
             async with connect(f"ws://127.0.0.1:{self.upstream_port}",
                                subprotocols=[client.subprotocol or SUBPROTOCOLS[0]],
                                max_size=None) as upstream:
-                await asyncio.gather(self._to_upstream(client, upstream),
-                                     self._to_client(upstream, client))
+                await asyncio.gather(self._to_upstream(client, upstream, session),
+                                     self._to_client(upstream, client, session))
         except (ConnectionClosed, OSError):
             pass
         finally:
             self.counters["clients_connected"] -= 1
 
-    async def _to_upstream(self, client, upstream) -> None:
+    async def _to_upstream(self, client, upstream, session) -> None:
         try:
             async for frame in client:
                 if client_request_allowed(frame):
+                    session.on_request(json.loads(frame))
                     await upstream.send(frame)
                 else:
                     self.counters["dropped_requests"] += 1
         finally:
             await upstream.close()
 
-    async def _to_client(self, upstream, client) -> None:
+    async def _to_client(self, upstream, client, session) -> None:
         try:
             async for frame in upstream:
+                again = session.on_server_text(frame) if isinstance(frame, str) else None
+                if again is not None:
+                    entry, retry = again
+                    self.counters["resubscribed"] += 1
+                    task = asyncio.create_task(self._subscribe_again(
+                        upstream, entry, RESUBSCRIBE_DELAY_S * 2 ** (retry - 1)))
+                    session.tasks.add(task)
+                    task.add_done_callback(session.tasks.discard)
+                    continue
                 await client.send(frame)
         finally:
             await client.close()
+
+    @staticmethod
+    async def _subscribe_again(upstream, entry: dict, delay_s: float) -> None:
+        await asyncio.sleep(delay_s)
+        try:
+            await upstream.send(json.dumps({"op": "subscribe", "subscriptions": [entry]}))
+        except ConnectionClosed:
+            pass
 
     def stop(self) -> None:
         """Close the front and its sessions; returns when its thread has ended."""
         if self._stopped is not None and self._thread.is_alive():
             self._loop.call_soon_threadsafe(self._stopped.set)
         self._thread.join(timeout=10.0)
+
+
+class _Subscriptions:
+    """One session's channels advertised by the server and subscriptions asked for by the
+    client, to send again a subscription the server refused in its advertise race."""
+
+    def __init__(self):
+        self.advertised = set()         # channel ids
+        self.asked = {}                 # channel id -> the client's subscription entry
+        self.retries = {}               # channel id -> subscriptions sent again
+        self.tasks = set()              # the pending sends of those
+
+    def on_request(self, request: dict) -> None:
+        """A client request relayed (subscribe / unsubscribe); what it cannot read, the
+        server answers (nothing is kept for it here)."""
+        if request.get("op") == "subscribe":
+            for entry in _entries(request, "subscriptions", dict):
+                if type(entry.get("channelId")) is int:
+                    self.asked[entry["channelId"]] = entry
+        elif request.get("op") == "unsubscribe":
+            gone = set(_entries(request, "subscriptionIds", int))
+            self.asked = {c: e for c, e in self.asked.items() if e.get("id") not in gone}
+
+    def on_server_text(self, frame: str):
+        """(the subscription entry to send again, its retry number 1, 2...) when frame
+        refuses one in the advertise race, else None (frame goes to the client)."""
+        try:
+            msg = json.loads(frame)
+        except ValueError:
+            return None
+        op = msg.get("op") if isinstance(msg, dict) else None
+        if op == "advertise":
+            self.advertised.update(c["id"] for c in _entries(msg, "channels", dict)
+                                   if type(c.get("id")) is int)
+        elif op == "unadvertise":
+            self.advertised.difference_update(_entries(msg, "channelIds", int))
+        elif op == "status":
+            unknown = UNKNOWN_CHANNEL.fullmatch(str(msg.get("message", "")))
+            channel = int(unknown.group(1)) if unknown else None
+            if channel in self.advertised and channel in self.asked \
+                    and self.retries.get(channel, 0) < SUBSCRIBE_RETRIES:
+                self.retries[channel] = self.retries.get(channel, 0) + 1
+                return self.asked[channel], self.retries[channel]
+        return None
+
+
+def _entries(msg: dict, key: str, kind) -> list:
+    """The items of type kind (int or dict; not bool) of the list msg[key]; [] when it is
+    not a list."""
+    items = msg.get(key)
+    if not isinstance(items, list):
+        return []
+    return [i for i in items if type(i) is kind]

@@ -18,7 +18,8 @@ as it decodes a recording. Open Foxglove, "Open connection", ws://127.0.0.1:PORT
 
 `diagnostics` (relative: in the bridge's namespace), once a second: status
 `rov_foxglove_bridge` with clients_connected, clients_total, refused_origins,
-dropped_requests, channels, messages_served and the port; WARN while an Origin was refused or
+dropped_requests, resubscribed (subscriptions the gate sent again after the SDK refused them
+in its advertise race), channels, messages_served and the port; WARN while an Origin was refused or
 a client request dropped within the last 10 s (ros/tap_status.py).
 
     rov_foxglove_bridge --ros-args -p port:=8765
@@ -65,11 +66,13 @@ class FoxgloveBridgeNode(Node):
 
     def counters(self) -> dict:
         """The bridge's counters for /diagnostics: clients connected now and in all, pages
-        refused for their Origin, client requests not relayed, channels, messages served."""
+        refused for their Origin, client requests not relayed, subscriptions sent again,
+        channels, messages served."""
         gate = self.gate.counters
         return {"clients_connected": gate["clients_connected"], "clients_total": gate["clients"],
                 "refused_origins": gate["refused_origins"],
                 "dropped_requests": gate["dropped_requests"],
+                "resubscribed": gate["resubscribed"],
                 "channels": len(self.channels), "messages_served": self.messages_served}
 
     @property
