@@ -17,6 +17,7 @@ If anything differs, the executor logs one warning naming every difference and s
 everything through SingleThreadedExecutor instead (`lean` is False): slower, never wrong.
 """
 import inspect
+import threading
 
 import rclpy.executors
 import rclpy.guard_condition
@@ -213,6 +214,8 @@ class LeanExecutor(SingleThreadedExecutor):
 
     def __init__(self, *, context=None):
         super().__init__(context=context)
+        # held by the thread inside spin_once; shutdown waits for it (see shutdown)
+        self._spinning = threading.RLock()
         self._stale = True
         self.internals_mismatches = tuple(internals_mismatches(self))
         self.lean = not self.internals_mismatches
@@ -259,7 +262,33 @@ class LeanExecutor(SingleThreadedExecutor):
         self._executor_guard = self._guard.handle.pointer
         self._wait_set = wait_set
 
+    def shutdown(self, timeout_sec=None) -> bool:
+        """Stop spinning; wait (up to timeout_sec, None: for ever) until the spinning thread
+        has left spin_once, then destroy the executor's guard conditions. False (nothing
+        destroyed) when it has not left by then.
+
+        rclpy 7's Executor.shutdown skips its wait for the callbacks (it tests _is_shutdown
+        right after setting it) and sets _guard and _sigint_gc to None at once: a thread
+        still inside spin_once then raised AttributeError ('NoneType' object has no
+        attribute 'handle' / 'trigger') from the wait set's rebuild or a base-path handler,
+        printed by pytest at a ROS test's teardown."""
+        with self._shutdown_lock:
+            if not self._is_shutdown:
+                self._is_shutdown = True
+                self._guard.trigger()
+        wait = -1 if timeout_sec is None or timeout_sec < 0 else timeout_sec
+        if not self._spinning.acquire(timeout=wait):
+            return False
+        try:
+            return super().shutdown(timeout_sec=timeout_sec)
+        finally:
+            self._spinning.release()
+
     def spin_once(self, timeout_sec=None) -> None:
+        with self._spinning:
+            self._spin_once(timeout_sec)
+
+    def _spin_once(self, timeout_sec) -> None:
         if not self.lean:
             super().spin_once(timeout_sec)
             return

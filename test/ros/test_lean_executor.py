@@ -292,3 +292,42 @@ def test_an_executor_whose_construction_a_signal_interrupted_finalizes_quietly()
 
     half_built = LeanExecutor.__new__(LeanExecutor)
     half_built.__del__()                # raises AttributeError without the class default
+
+
+def test_shutdown_waits_for_the_thread_inside_spin_once(ros_context):
+    """shutdown from another thread while a callback runs (the conftest Spinner's close):
+    rclpy 7's own shutdown set _guard to None at once, and the spinning thread then raised
+    AttributeError at a test's teardown. LeanExecutor's waits until spin_once is left:
+    False (nothing destroyed) while the callback still runs, True after."""
+    from rclpy.node import Node
+
+    from rov_adaptive_control.ros.executor import LeanExecutor
+
+    executor = LeanExecutor(context=ros_context)
+    node = Node("lean_shutdown", context=ros_context)
+    executor.add_node(node)
+    in_callback, release = threading.Event(), threading.Event()
+    errors = []
+
+    def tick():
+        in_callback.set()
+        release.wait(DEADLINE_S)
+
+    def spin():
+        try:
+            executor.spin()
+        except Exception as exc:        # what pytest printed as a thread exception
+            errors.append(exc)
+
+    node.create_timer(0.01, tick)
+    thread = threading.Thread(target=spin, daemon=True)
+    thread.start()
+    assert in_callback.wait(DEADLINE_S), "the timer's callback never ran"
+    assert executor.shutdown(timeout_sec=0.2) is False  # the callback waits for release
+    assert executor._guard is not None
+    release.set()
+    assert executor.shutdown(timeout_sec=DEADLINE_S) is True
+    thread.join(DEADLINE_S)
+    assert not thread.is_alive() and errors == []
+    assert executor._guard is None
+    node.destroy_node()
