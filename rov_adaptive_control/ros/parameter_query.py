@@ -54,7 +54,7 @@ class ParameterQuery:
         if self._pending:
             self.node.get_logger().info(
                 f"no answer from {self.client.srv_name} within {self._wait_s:g} s: asking "
-                f"again (request {self.asked + 1}; an answer lost at start-up)")
+                f"again (request {self.asked + 1}; an answer can be lost at start-up)")
             self._wait_s = min(2.0 * self._wait_s, MAX_WAIT_S)
         future = self.client.call_async(GetParameters.Request(names=self.names))
         future.add_done_callback(self._on_answer)

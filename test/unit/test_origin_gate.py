@@ -12,6 +12,7 @@ websockets = pytest.importorskip("websockets")
 
 from rov_adaptive_control.io.origin_gate import SUBSCRIBE_RETRIES, OriginGate  # noqa: E402
 
+SUBPROTOCOL = "foxglove.sdk.v1"
 CHANNEL = 7
 MESSAGE_DATA = 0x01
 WAIT_S = 30.0
@@ -52,10 +53,12 @@ class RacingServer:
 async def through_gate(server: RacingServer, requests: list) -> tuple:
     """(the frames the client got up to a message or a refusal of CHANNEL, the gate's
     counters): the client sends requests once the advertise came."""
-    async with websockets.serve(server.session, "127.0.0.1", 0) as upstream:
+    async with websockets.serve(server.session, "127.0.0.1", 0,
+                                subprotocols=[SUBPROTOCOL]) as upstream:
         gate = OriginGate("127.0.0.1", 0, upstream.sockets[0].getsockname()[1])
         try:
-            async with websockets.connect(f"ws://127.0.0.1:{gate.port}") as ws:
+            async with websockets.connect(f"ws://127.0.0.1:{gate.port}",
+                                          subprotocols=[SUBPROTOCOL]) as ws:
                 got = []
                 while True:
                     frame = await asyncio.wait_for(ws.recv(), WAIT_S)
@@ -66,7 +69,7 @@ async def through_gate(server: RacingServer, requests: list) -> tuple:
                         for request in requests:
                             await ws.send(json.dumps(request))
         finally:
-            gate.stop()
+            await asyncio.to_thread(gate.stop)     # the stand-in server must go on serving
 
 
 SUBSCRIBE = {"op": "subscribe", "subscriptions": [{"id": 3, "channelId": CHANNEL}]}
