@@ -77,6 +77,29 @@ class Spinner:
             self.thread.start()
         return node
 
+    def remove(self, node, timeout_s: float = DEADLINE_S):
+        """Take node out of the spin and destroy it in the spin thread, between two
+        callbacks (an executor task): destroyed from this thread while one of its callbacks
+        runs there, the callback meets a destroyed publisher (InvalidHandle) and the spin
+        thread ends with it."""
+        done, errors = threading.Event(), []
+
+        def destroy():
+            try:
+                self.executor.remove_node(node)
+                node.destroy_node()
+            except Exception as exc:        # shown in this thread below
+                errors.append(exc)
+            finally:
+                done.set()
+
+        self.executor.create_task(destroy)
+        if not done.wait(timeout_s):
+            pytest.fail(f"the spin thread did not destroy {node.get_name()} within {timeout_s} s")
+        if errors:
+            raise errors[0]
+        self.nodes.remove(node)
+
     def _spin(self):
         from rclpy.executors import ExternalShutdownException
 

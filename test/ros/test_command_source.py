@@ -89,8 +89,7 @@ def test_plant_applies_no_wrench_of_a_second_writer_and_names_both(spinner, inbo
     assert values["wrench_writers"] == "2" and int(values["writer_conflicts"]) == 1
     assert int(values["refused_writers"]) >= 1
 
-    spinner.executor.remove_node(intruder.node)
-    intruder.node.destroy_node()
+    spinner.remove(intruder.node)
     back_at = len(applied)
     inbox.wait(lambda _: any(tau[0] == OWN_X_N for tau in applied[back_at:]),
                what="the controller's wrench applied again")

@@ -177,9 +177,7 @@ def test_killed_plant_failsafe_others_alive_restarted_plant_picked_up_after_rear
 
     first = plant()
     inbox.wait(lambda ib: len(ib.get("truth")) >= 40, what="40 samples")
-    spinner.executor.remove_node(first)
-    spinner.nodes.remove(first)
-    first.destroy_node()
+    spinner.remove(first)
     inbox.wait(lambda _: controller.failsafe is not None, what="failsafe after the kill")
     reason = controller.failsafe
     # The others are alive: the controller keeps reporting (ERROR), the reference serves.
