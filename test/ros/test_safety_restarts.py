@@ -48,13 +48,9 @@ class Loop:
         return self.spinner.add(kind(context=self.spinner.context, parameter_overrides=SIM))
 
     def kill(self, node):
-        """Out of the executor, then (once the executor has spun past any callback of it that
-        was running: the plant's next re-publication is in) destroyed."""
-        self.spinner.executor.remove_node(node)
-        self.spinner.nodes.remove(node)
-        seen = len(self.inbox.get("truth"))
-        self.inbox.wait(lambda ib: len(ib.get("truth")) > seen + 1, what="executor moved on")
-        node.destroy_node()
+        """Out of the executor and destroyed, in the spin thread between two callbacks
+        (conftest's Spinner.remove)."""
+        self.spinner.remove(node)
 
     def truth(self):
         """{n: eta (6,)} of the ground truth received (re-publications collapse)."""
